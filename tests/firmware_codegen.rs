@@ -24,7 +24,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use model_bundle::{LayerArrays, ModelArrays, NetArrays};
-use monitor_core::{Geometry, Model, Scratch};
+use monitor_core::{Model, Partial, Scratch};
+
+#[path = "../monitor-core/tests/support/geometry.rs"]
+mod geometry;
+
+use geometry::point_geometry;
 
 const SEED: u64 = 0x6d66_6e6c_6346_574d;
 const GENERATED_BY: &str =
@@ -90,19 +95,9 @@ fn random_net(widths: &[usize], rng: &mut SplitMix64) -> NetArrays {
     NetArrays(layers)
 }
 
-fn point_geometry() -> Geometry {
-    Geometry {
-        robot_radius: 0.3,
-        hazard_radius: 0.2,
-        safety_margin: 0.0,
-        goal_tolerance: 0.3,
-        workspace_bound: 10.0,
-    }
-}
-
 /// The outputs of `net` for int8 goal vector `goal` and intrinsic input `intrinsic`.
 fn eval(net: &monitor_core::QMlp<'_>, goal: [i8; 2], intrinsic: &[i8], outputs: usize) -> Vec<f32> {
-    let mut partial = [0i32; 64];
+    let mut partial = Partial::<64>::default();
     net.first_layer_partial(intrinsic, &mut partial);
     let mut scratch = Scratch::<64>::default();
     let mut out = vec![0.0f32; outputs];

@@ -183,3 +183,46 @@ impl ModelArrays {
         self.view().validate()
     }
 }
+
+impl LayerArrays {
+    /// Owned copies of a view's arrays.
+    pub fn from_view(layer: &QLayer<'_>) -> Self {
+        let requant = match layer.output {
+            LayerOutput::Requantize { output_scale, multiplier, shift } => {
+                Some((output_scale, multiplier.bytes().to_vec(), shift.bytes().to_vec()))
+            }
+            LayerOutput::Linear => None,
+        };
+        Self {
+            inputs: layer.inputs,
+            outputs: layer.outputs,
+            weights: layer.weights.bytes().to_vec(),
+            bias: layer.bias.bytes().to_vec(),
+            weight_scale: layer.weight_scale.bytes().to_vec(),
+            input_scale: layer.input_scale,
+            requant,
+        }
+    }
+}
+
+impl NetArrays {
+    /// Owned copies of a view's layers.
+    pub fn from_view(net: &QMlp<'_>) -> Self {
+        Self(net.layers.iter().map(LayerArrays::from_view).collect())
+    }
+}
+
+impl ModelArrays {
+    /// Owned copies of every array of `model`: `from_view(&m).view() == m`.
+    pub fn from_view(model: &Model<'_>) -> Self {
+        Self {
+            lyapunov: NetArrays::from_view(&model.lyapunov),
+            policy: NetArrays::from_view(&model.policy),
+            inv_step: model.scaling.inv_step.bytes().to_vec(),
+            keys: model.table.keys.bytes().to_vec(),
+            radii: model.table.radii.bytes().to_vec(),
+            geometry: model.geometry,
+            v_error_bound: model.v_error_bound,
+        }
+    }
+}

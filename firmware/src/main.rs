@@ -150,7 +150,7 @@ fn calibration_windows(fw: &mut Firmware) {
     wcet_start();
     wcet_end();
     let lyapunov = &model::MODEL.lyapunov;
-    let mut partial = [0i32; scenario::WIDTH];
+    let mut partial = monitor_core::Partial::<{ scenario::WIDTH }>::default();
     lyapunov.first_layer_partial(&[3i8; scenario::INTRINSIC], &mut partial);
     let mut scratch = monitor_core::Scratch::<{ scenario::WIDTH }>::default();
     let mut v = [0.0f32; 1];

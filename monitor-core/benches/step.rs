@@ -46,7 +46,7 @@ fn bench_step(c: &mut Criterion) {
     let hazards = hazard_ring();
     let intrinsic = [0.3f32; 12];
     let mut monitor: Monitor<'_, 64, 49, 64> =
-        Monitor::new(&model, SearchConfig { step: 0.01, candidates: u16::MAX }).unwrap();
+        Monitor::new(&model, SearchConfig { step: 0.01, candidates: 49 }).unwrap();
     monitor.set_path(&zigzag_path()).unwrap();
     let input =
         StepInput { position: Point::new(0.0, 0.0), intrinsic: &intrinsic, hazards: &hazards };
@@ -62,7 +62,7 @@ fn bench_step(c: &mut Criterion) {
         )
     });
     let mut scratch = monitor_core::Scratch::<64>::default();
-    let mut partial = [0i32; 64];
+    let mut partial = monitor_core::Partial::<64>::default();
     model.lyapunov.first_layer_partial(&[3i8; 12], &mut partial);
     c.bench_function("lyapunov/point_one_candidate_64x64", |b| {
         b.iter(|| {

@@ -55,6 +55,13 @@ pub enum ModelError {
     LyapunovOutputWidth,
     /// The line-search step is not finite and positive, or no candidate is allowed.
     BadSearchStep,
+    /// The search asks for more candidates per step than the monitor's capacity `K`.
+    TooManyCandidates {
+        /// `SearchConfig::candidates`.
+        requested: u16,
+        /// The capacity `K`.
+        capacity: usize,
+    },
 }
 
 impl fmt::Display for ModelError {
@@ -84,6 +91,9 @@ impl fmt::Display for ModelError {
             Self::LyapunovOutputWidth => f.write_str("Lyapunov network must have one output"),
             Self::BadSearchStep => {
                 f.write_str("line-search step is not positive, or zero candidates")
+            }
+            Self::TooManyCandidates { requested, capacity } => {
+                write!(f, "{requested} candidates requested, the monitor holds {capacity}")
             }
         }
     }

@@ -26,6 +26,8 @@
 //! - No `unsafe` code, except in the optional `simd` kernel
 //!   ([`kernel`], x86-64 AVX2), whose results equal the portable kernel's bit
 //!   for bit.
+//!   The optional `arm-dsp` kernel (Cortex-M `smlad`) is the only other
+//!   `unsafe`, bit-exact with the portable kernel by the QEMU replay.
 //!
 //! # Examples
 //! ```
@@ -92,6 +94,7 @@
     )
 )]
 
+pub mod bundle;
 pub mod decision;
 pub mod error;
 pub mod geometry;
@@ -106,6 +109,7 @@ pub mod requant;
 pub mod scaling;
 pub mod table;
 
+pub use bundle::{Bundle, BundleError, RobotId};
 pub use decision::{Action, Decision, Status, StepOutput, Telemetry};
 pub use error::{FaultReason, ModelError};
 pub use geometry::{Geometry, Point};
@@ -113,7 +117,7 @@ pub use le::{LeScalar, LeSlice};
 pub use model::{MAX_ACTION_DIM, Model};
 pub use monitor::{Monitor, SearchConfig, StepInput};
 pub use path::{Cursor, Path, PathError};
-pub use qmlp::{LayerOutput, QLayer, QMlp, Scratch};
+pub use qmlp::{LayerOutput, Partial, QLayer, QMlp, Scratch};
 pub use scaling::ObservationScaling;
 pub use table::{Level, RadiusTable};
 

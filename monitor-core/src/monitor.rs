@@ -1,12 +1,17 @@
 //! One step of the runtime monitor (the paper's Sec. III-C).
 //!
 //! # The step
-//! 1. **Check the input.** A NaN or infinite value, a coordinate outside the
+//! 1. **Check the input.** A NaN or infinite value, a position outside the
 //!    workspace bound, an intrinsic observation of the wrong width or outside
 //!    its int8 range, or a missing path yields [`Status::Fault`] with the zero
 //!    action; no state changes (the step counter neither). So does a sink whose
 //!    goal vector falls outside its int8 range when the policy runs
-//!    ([`FaultReason::SinkOutOfRange`]).
+//!    ([`FaultReason::SinkOutOfRange`]). A finite hazard beyond the workspace
+//!    bound is no fault (a range sensor sees past the mapped area): it is
+//!    tested at its nearest point of the workspace square, each coordinate
+//!    clamped to `±workspace_bound`. That point is at least as near as the
+//!    hazard to every point of the square, so the test is conservative, and it
+//!    keeps the numeric guard of [`crate::geometry`] valid.
 //! 2. **Arrival.** With the sink at the final waypoint and the robot within the
 //!    goal tolerance (`d² ≤ tol²`), the step returns [`Status::Reached`] and
 //!    the zero action.
@@ -43,7 +48,7 @@ use crate::error::{FaultReason, ModelError};
 use crate::geometry::{Clearance, Point, dist2};
 use crate::model::Model;
 use crate::path::{Cursor, Path, PathError};
-use crate::qmlp::{GOAL_DIMS, Scratch};
+use crate::qmlp::{GOAL_DIMS, Partial, Scratch};
 use crate::scaling::InputError;
 
 /// Parameters of the line search.
@@ -52,7 +57,8 @@ use crate::scaling::InputError;
 pub struct SearchConfig {
     /// Spacing δ of the candidates along the path, in metres.
     pub step: f32,
-    /// Candidates per step; at most the capacity `K` are used.
+    /// Candidates per step, `1..=K`; [`Monitor::new`] rejects more than the
+    /// capacity `K` rather than search a shorter horizon than configured.
     pub candidates: u16,
 }
 
@@ -67,25 +73,48 @@ pub struct StepInput<'a> {
     pub hazards: &'a [Point],
 }
 
+/// The sink as state: where it is on the path and which key certified it.
+/// Its point and radius are derived ([`Path::point_at`], the table's radius
+/// of `level`), so they cannot drift from the cursor and the certificate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Sink {
     cursor: Cursor,
-    point: Point,
-    radius: f32,
     level: Option<u16>,
 }
 
+/// The work of one step. The count of hazard distances is derived from it
+/// (every scanned candidate measures each hazard once), not counted apart.
 #[derive(Debug, Clone, Copy, Default)]
 struct Counters {
     candidates: u16,
+    scanned: u16,
     v_evaluations: u16,
-    hazard_tests: u32,
+    hazards: u32,
 }
 
+impl Counters {
+    fn hazard_tests(&self) -> u32 {
+        self.hazards.saturating_mul(u32::from(self.scanned))
+    }
+}
+
+/// A certified candidate.
 #[derive(Debug, Clone, Copy)]
 struct Found {
     sink: Sink,
+    point: Point,
+    radius: f32,
     v: f32,
+}
+
+/// How the step reads the hazard list, decided once per step by the input
+/// check.
+#[derive(Debug, Clone, Copy)]
+struct HazardScan<'a> {
+    points: &'a [Point],
+    /// `Some(bound)` when a hazard lies beyond the workspace bound: every
+    /// coordinate is then clamped to `±bound`.
+    clamp: Option<f32>,
 }
 
 /// The runtime monitor, for paths of up to `P` waypoints, `K` candidates per
@@ -115,7 +144,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     /// Any [`ModelError`] of [`Model::validate`]; [`ModelError::LayerTooWide`]
     /// when a layer or the intrinsic observation exceeds `W`;
     /// [`ModelError::BadSearchStep`] for a step that is not finite and positive,
-    /// or no candidate.
+    /// or no candidate; [`ModelError::TooManyCandidates`] for more candidates
+    /// than `K`.
     pub fn new(model: &'m Model<'m>, config: SearchConfig) -> Result<Self, ModelError> {
         model.validate()?;
         if model.intrinsic_dims() > W {
@@ -129,8 +159,13 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         if !(config.step.is_finite() && config.step > 0.0) || config.candidates == 0 {
             return Err(ModelError::BadSearchStep);
         }
-        let sink =
-            Sink { cursor: Cursor::default(), point: Point::zeros(), radius: 0.0, level: None };
+        if usize::from(config.candidates) > K {
+            return Err(ModelError::TooManyCandidates {
+                requested: config.candidates,
+                capacity: K,
+            });
+        }
+        let sink = Sink { cursor: Cursor::default(), level: None };
         Ok(Self {
             model,
             config,
@@ -150,8 +185,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     pub fn set_path(&mut self, waypoints: &[Point]) -> Result<(), PathError> {
         let geometry = self.model.geometry;
         self.path = Path::new(waypoints, |p| geometry.contains(p))?;
-        let cursor = Cursor::default();
-        self.sink = Sink { cursor, point: self.path.point_at(cursor), radius: 0.0, level: None };
+        self.sink = Sink { cursor: Cursor::default(), level: None };
         self.step = 0;
         self.held_for = 0;
         Ok(())
@@ -159,7 +193,12 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
 
     /// The current sink.
     pub fn sink(&self) -> Point {
-        self.sink.point
+        self.path.point_at(self.sink.cursor)
+    }
+
+    /// The table radius certified for the current sink, 0 before any certificate.
+    fn sink_radius(&self) -> f32 {
+        self.sink.level.and_then(|l| self.model.table.radii.get(usize::from(l))).unwrap_or(0.0)
     }
 
     /// Runs one step. See the [module documentation](self) for the rules.
@@ -168,9 +207,10 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     /// Never.
     pub fn step(&mut self, input: &StepInput<'_>) -> StepOutput {
         let mut intrinsic = [0i8; W];
-        if let Err(reason) = self.check(input, &mut intrinsic) {
-            return self.output(Status::Fault(reason), None, Counters::default());
-        }
+        let hazards = match self.check(input, &mut intrinsic) {
+            Ok(hazards) => hazards,
+            Err(reason) => return self.output(Status::Fault(reason), None, Counters::default()),
+        };
         let intrinsic = intrinsic.get(..self.model.intrinsic_dims()).unwrap_or(&[]);
         let goal = self.path.goal();
         let tol = self.model.geometry.goal_tolerance;
@@ -178,13 +218,14 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             self.commit(None, Status::Reached);
             return self.output(Status::Reached, None, Counters::default());
         }
-        let mut counters = Counters::default();
-        let found = self.search(input, intrinsic, &mut counters);
+        let hazard_count = u32::try_from(hazards.points.len()).unwrap_or(u32::MAX);
+        let mut counters = Counters { hazards: hazard_count, ..Counters::default() };
+        let found = self.search(input, hazards, intrinsic, &mut counters);
         let status = if found.is_some() { Status::Tracking } else { Status::Hold };
         let action = match found {
-            Some(f) => self.policy(&input.position, &f.sink, intrinsic),
-            None if self.held_circle_clear(input) => {
-                let held = self.sink;
+            Some(f) => self.policy(&input.position, &f.point, intrinsic),
+            None if self.held_circle_clear(input, hazards) => {
+                let held = self.sink();
                 self.policy(&input.position, &held, intrinsic)
             }
             None => Some(Action::zero(self.model.action_dims())),
@@ -198,19 +239,25 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         }
     }
 
-    fn check(&self, input: &StepInput<'_>, intrinsic: &mut [i8; W]) -> Result<(), FaultReason> {
+    fn check<'i>(
+        &self,
+        input: &StepInput<'i>,
+        intrinsic: &mut [i8; W],
+    ) -> Result<HazardScan<'i>, FaultReason> {
         if self.path.is_empty() {
             return Err(FaultReason::NoPath);
         }
         let geometry = &self.model.geometry;
-        for p in core::iter::once(&input.position).chain(input.hazards) {
-            if !(p.x.is_finite() && p.y.is_finite()) {
-                return Err(FaultReason::NonFinitePosition);
-            }
-            if !geometry.contains(p) {
-                return Err(FaultReason::PositionOutOfRange);
-            }
+        let finite = |p: &Point| p.x.is_finite() && p.y.is_finite();
+        if !finite(&input.position) || !input.hazards.iter().all(finite) {
+            return Err(FaultReason::NonFinitePosition);
         }
+        if !geometry.contains(&input.position) {
+            return Err(FaultReason::PositionOutOfRange);
+        }
+        let beyond = !input.hazards.iter().all(|h| geometry.contains(h));
+        let hazards =
+            HazardScan { points: input.hazards, clamp: beyond.then_some(geometry.workspace_bound) };
         if input.intrinsic.len() != self.model.intrinsic_dims() {
             return Err(FaultReason::ObservationWidth);
         }
@@ -220,19 +267,20 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
                 InputError::OutOfRange => FaultReason::ObservationOutOfRange,
             })?;
         }
-        Ok(())
+        Ok(hazards)
     }
 
     /// The line search: the best safe candidate, if any.
     fn search(
         &mut self,
         input: &StepInput<'_>,
+        hazards: HazardScan<'_>,
         intrinsic: &[i8],
         counters: &mut Counters,
     ) -> Option<Found> {
         let mut candidates: heapless::Vec<Cursor, K> = heapless::Vec::new();
         let mut cursor = self.sink.cursor;
-        let limit = usize::from(self.config.candidates).min(K);
+        let limit = usize::from(self.config.candidates);
         // From the end of the path, the end itself is the one candidate.
         while candidates.len() < limit {
             cursor = self.path.advance(cursor, self.config.step);
@@ -241,19 +289,20 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             }
         }
         counters.candidates = candidates.len() as u16;
-        let mut partial = [0i32; W];
+        let mut partial = Partial::<W>::default();
         self.model.lyapunov.first_layer_partial(intrinsic, &mut partial);
         let max_radius = self.model.table.max_radius();
         let mut best: Option<Found> = None;
         for &cursor in candidates.iter().rev() {
-            let to_beat = best.map(|b| b.sink.radius);
-            let Some(found) = self.certify(input, cursor, &partial, to_beat, counters) else {
+            let to_beat = best.map(|b| b.radius);
+            let Some(found) = self.certify(input, hazards, cursor, &partial, to_beat, counters)
+            else {
                 continue;
             };
-            if best.is_none_or(|b| found.sink.radius > b.sink.radius) {
+            if best.is_none_or(|b| found.radius > b.radius) {
                 best = Some(found);
             }
-            if found.sink.radius >= max_radius {
+            if found.radius >= max_radius {
                 break;
             }
         }
@@ -265,16 +314,17 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     fn certify(
         &mut self,
         input: &StepInput<'_>,
+        hazards: HazardScan<'_>,
         cursor: Cursor,
-        partial: &[i32],
+        partial: &Partial<W>,
         to_beat: Option<f32>,
         counters: &mut Counters,
     ) -> Option<Found> {
         let point = self.path.point_at(cursor);
         let goal = self.goal_input(&point, &input.position)?;
         let reach2 = dist2(&input.position, &point);
-        let nearest2 = nearest_dist2(input.hazards, &point);
-        counters.hazard_tests = counters.hazard_tests.saturating_add(input.hazards.len() as u32);
+        let nearest2 = hazards.nearest_dist2(&point);
+        counters.scanned = counters.scanned.saturating_add(1);
         let clear = &self.clearance;
         // A winner needs a radius above `to_beat`, which then fails too.
         let could_win = to_beat.is_none_or(|r| clear.radius_clear(nearest2, r));
@@ -288,19 +338,19 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         if !clear.radius_clear(nearest2, level.radius) {
             return None;
         }
-        let sink = Sink { cursor, point, radius: level.radius, level: Some(level.index) };
-        Some(Found { sink, v: v[0] })
+        let sink = Sink { cursor, level: Some(level.index) };
+        Some(Found { sink, point, radius: level.radius, v: v[0] })
     }
 
     /// Whether the held sink carries a certificate whose circle, with the reach
     /// to the current position, still clears every hazard.
-    fn held_circle_clear(&self, input: &StepInput<'_>) -> bool {
-        let sink = &self.sink;
-        let nearest2 = nearest_dist2(input.hazards, &sink.point);
-        let reach2 = dist2(&input.position, &sink.point);
-        sink.level.is_some()
+    fn held_circle_clear(&self, input: &StepInput<'_>, hazards: HazardScan<'_>) -> bool {
+        let point = self.sink();
+        let nearest2 = hazards.nearest_dist2(&point);
+        let reach2 = dist2(&input.position, &point);
+        self.sink.level.is_some()
             && self.clearance.reach_clear(nearest2, reach2)
-            && self.clearance.radius_clear(nearest2, sink.radius)
+            && self.clearance.radius_clear(nearest2, self.sink_radius())
     }
 
     /// The quantized goal vector `sink − position`, if it is in range.
@@ -311,9 +361,9 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     }
 
     /// The saturated policy action towards `sink`, if its goal vector is in range.
-    fn policy(&mut self, position: &Point, sink: &Sink, intrinsic: &[i8]) -> Option<Action> {
-        let goal = self.goal_input(&sink.point, position)?;
-        let mut partial = [0i32; W];
+    fn policy(&mut self, position: &Point, sink: &Point, intrinsic: &[i8]) -> Option<Action> {
+        let goal = self.goal_input(sink, position)?;
+        let mut partial = Partial::<W>::default();
         let policy = &self.model.policy;
         policy.first_layer_partial(intrinsic, &mut partial);
         let mut action = Action::zero(self.model.action_dims());
@@ -344,8 +394,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         counters: Counters,
     ) -> StepOutput {
         let decision = Decision {
-            sink: self.sink.point,
-            radius: self.sink.radius,
+            sink: self.sink(),
+            radius: self.sink_radius(),
             level: self.sink.level,
             action,
             status,
@@ -355,20 +405,55 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             v: v.unwrap_or(f32::NAN),
             candidates: counters.candidates,
             v_evaluations: counters.v_evaluations,
-            hazard_tests: counters.hazard_tests,
+            hazard_tests: counters.hazard_tests(),
             held_for: self.held_for,
         };
         StepOutput { decision, telemetry }
     }
 }
 
-/// The smallest squared distance from `point` to a hazard centre, `+∞` for none.
-///
-/// Both clearance tests are monotone in the squared hazard distance, also as
-/// rounded `f32` arithmetic (every rounding step is monotone), so a circle
-/// clears every hazard exactly when it clears the nearest: one minimum
-/// replaces a test per hazard, and the decision is the same.
-#[inline]
-fn nearest_dist2(hazards: &[Point], point: &Point) -> f32 {
-    hazards.iter().map(|h| dist2(h, point)).fold(f32::INFINITY, |m, d| if d < m { d } else { m })
+/// Hazard distances are scanned in this many independent minima, which
+/// compilers keep in vector lanes.
+const SCAN_LANES: usize = 8;
+
+impl HazardScan<'_> {
+    /// The smallest squared distance from `point` to a hazard centre (clamped
+    /// into the workspace, see the [module documentation](self)), `+∞` for none.
+    ///
+    /// Both clearance tests are monotone in the squared hazard distance, also
+    /// as rounded `f32` arithmetic (every rounding step is monotone), so a
+    /// circle clears every hazard exactly when it clears the nearest: one
+    /// minimum replaces a test per hazard, and the decision is the same.
+    ///
+    /// The minimum is taken in [`SCAN_LANES`] interleaved lanes and then
+    /// across them. The distances are finite sums of squares, never NaN nor
+    /// `-0`, so the minimum of a set is one value whatever the order: the bits
+    /// equal a sequential scan.
+    #[inline]
+    fn nearest_dist2(&self, point: &Point) -> f32 {
+        match self.clamp {
+            None => lane_min(self.points, |h| dist2(h, point)),
+            Some(b) => {
+                // `max` then `min`, not `clamp`, which would keep a panic path
+                // for a bound the compiler cannot prove positive.
+                let inside = |v: f32| v.max(-b).min(b);
+                lane_min(self.points, |h| dist2(&Point::new(inside(h.x), inside(h.y)), point))
+            }
+        }
+    }
+}
+
+/// `min(f(h))` over `points`, `+∞` for none, in [`SCAN_LANES`] lanes.
+#[inline(always)]
+fn lane_min(points: &[Point], f: impl Fn(&Point) -> f32) -> f32 {
+    let min = |m: f32, d: f32| if d < m { d } else { m };
+    let (blocks, tail) = points.as_chunks::<SCAN_LANES>();
+    let mut lanes = [f32::INFINITY; SCAN_LANES];
+    for block in blocks {
+        for (lane, h) in lanes.iter_mut().zip(block) {
+            *lane = min(*lane, f(h));
+        }
+    }
+    let tail = tail.iter().fold(f32::INFINITY, |m, h| min(m, f(h)));
+    lanes.iter().fold(tail, |m, &d| min(m, d))
 }

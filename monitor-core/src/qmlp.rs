@@ -24,7 +24,7 @@
 //! sums in [`crate::kernel`] never wrap.
 
 use crate::error::ModelError;
-use crate::kernel::{dot_i8, matvec_i8};
+use crate::kernel::{dot_i8, matvec_i8, pair_mac};
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
 
@@ -93,17 +93,50 @@ pub struct QMlp<'a> {
     pub layers: heapless::Vec<QLayer<'a>, MAX_LAYERS>,
 }
 
-/// Activation buffers for one evaluation, `W` wide.
+/// Activation and accumulator buffers for one evaluation, `W` wide.
 #[derive(Debug, Clone)]
 pub struct Scratch<const W: usize> {
     front: [i8; W],
     back: [i8; W],
+    acc: [i32; W],
 }
 
 impl<const W: usize> Default for Scratch<W> {
     fn default() -> Self {
-        Self { front: [0; W], back: [0; W] }
+        Self { front: [0; W], back: [0; W], acc: [0; W] }
     }
+}
+
+/// Layer 0 of one step, `W` wide: what every candidate sink shares.
+///
+/// `sums[o] = bias[o] + Σ_{i ≥ 2} w[o][i] · x_q[i]` (the intrinsic
+/// observation's part of the accumulator), and layer 0's two goal columns
+/// stored contiguously, `w[o][0]` and `w[o][1]` as the `i16` halves of one
+/// word, so that each candidate's layer-0 update is one multiply-add of a
+/// pair per output ([`crate::kernel::pair_mac`], one `smlad` on Cortex-M).
+#[derive(Debug, Clone)]
+pub struct Partial<const W: usize> {
+    sums: [i32; W],
+    goal_weights: [u32; W],
+}
+
+impl<const W: usize> Default for Partial<W> {
+    fn default() -> Self {
+        Self { sums: [0; W], goal_weights: [0; W] }
+    }
+}
+
+impl<const W: usize> Partial<W> {
+    /// The shared accumulator part of output `o`, or `None` past the width.
+    pub fn sum(&self, o: usize) -> Option<i32> {
+        self.sums.get(o).copied()
+    }
+}
+
+/// Two `i8` as the `i16` halves of a word, `lo` in bits 0..16.
+#[inline]
+pub(crate) fn pack_pair(lo: i8, hi: i8) -> u32 {
+    u32::from(i16::from(lo) as u16) | (u32::from(i16::from(hi) as u16) << 16)
 }
 
 impl<'a> QMlp<'a> {
@@ -144,17 +177,21 @@ impl<'a> QMlp<'a> {
         Ok(())
     }
 
-    /// The part of layer 0's accumulators that does not depend on the goal
-    /// vector: `bias[o] + Σ_{i ≥ 2} w[o][i] · x_q[i]`, written to `partial`.
+    /// The part of layer 0 that does not depend on the goal vector, written
+    /// to `partial`: the intrinsic products and biases, and the goal columns
+    /// (see [`Partial`]).
     ///
     /// Every candidate sink shares it, so a step computes it once.
     /// `intrinsic` holds the inputs from index [`GOAL_DIMS`] on.
-    pub fn first_layer_partial(&self, intrinsic: &[i8], partial: &mut [i32]) {
+    pub fn first_layer_partial<const W: usize>(&self, intrinsic: &[i8], partial: &mut Partial<W>) {
         let Some(layer) = self.layers.first() else { return };
         let n = usize::from(layer.inputs);
-        let rows = layer.weights.bytes().chunks_exact(n.max(1));
-        for ((row, slot), bias) in rows.zip(partial.iter_mut()).zip(layer.bias.iter()) {
-            *slot = bias.wrapping_add(dot_i8(row.get(GOAL_DIMS..).unwrap_or(&[]), intrinsic));
+        let rows = layer.weights.bytes().chunks_exact(n.max(1)).zip(layer.bias.iter());
+        let slots = partial.sums.iter_mut().zip(partial.goal_weights.iter_mut());
+        for ((sum, goal_weights), (row, bias)) in slots.zip(rows) {
+            *sum = bias.wrapping_add(dot_i8(row.get(GOAL_DIMS..).unwrap_or(&[]), intrinsic));
+            let w = |i: usize| row.get(i).map_or(0, |&b| b as i8);
+            *goal_weights = pack_pair(w(0), w(1));
         }
     }
 
@@ -164,30 +201,26 @@ impl<'a> QMlp<'a> {
     /// Bit-identical to evaluating the whole input in one pass.
     pub fn eval_with_partial<const W: usize>(
         &self,
-        partial: &[i32],
+        partial: &Partial<W>,
         goal: [i8; GOAL_DIMS],
         scratch: &mut Scratch<W>,
         out: &mut [f32],
     ) {
         let Some((first, rest)) = self.layers.split_first() else { return };
-        let mut acc = [0i32; W];
-        let n = usize::from(first.inputs).max(1);
-        let rows = first.weights.bytes().chunks_exact(n);
-        let [g0, g1] = goal.map(i32::from);
-        for ((row, a), p) in rows.zip(acc.iter_mut()).zip(partial) {
-            // Two products: spelled out, as the general dot product's setup
-            // would cost more than the multiplies.
-            let w = |i: usize| row.get(i).map_or(0, |&b| i32::from(b as i8));
-            *a = p.wrapping_add(w(0) * g0).wrapping_add(w(1) * g1);
+        let g = pack_pair(goal[0], goal[1]);
+        let shared = partial.sums.iter().zip(&partial.goal_weights);
+        for (a, (&sum, &w)) in scratch.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
+            *a = pair_mac(sum, w, g);
         }
-        first.emit(&acc, &mut scratch.front, out);
-        let (mut src, mut dst) = (&mut scratch.front, &mut scratch.back);
+        let Scratch { front, back, acc } = scratch;
+        first.emit(acc, front, out);
+        let (mut src, mut dst) = (front, back);
         for layer in rest {
             for (a, b) in acc.iter_mut().zip(layer.bias.iter()) {
                 *a = b;
             }
-            matvec_i8(layer.weights.bytes(), usize::from(layer.inputs), src.as_slice(), &mut acc);
-            layer.emit(&acc, dst, out);
+            matvec_i8(layer.weights.bytes(), usize::from(layer.inputs), src.as_slice(), acc);
+            layer.emit(acc, dst, out);
             core::mem::swap(&mut src, &mut dst);
         }
     }

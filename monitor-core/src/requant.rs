@@ -24,15 +24,36 @@ pub fn scale_round(acc: i32, m: i32, shift: u8) -> i64 {
     if product < 0 { -magnitude } else { magnitude }
 }
 
+/// Smallest shift of the 32-bit path of [`relu_requantize`].
+pub const FAST_SHIFT: u8 = 33;
+
 /// ReLU and requantize: `clamp(scale_round(acc, m, shift), 0, 127)`.
 ///
-/// Computed without the sign handling of [`scale_round`]: a negative product
-/// rounds to a non-positive value, which the ReLU clamps to 0 anyway, so
-/// clamping the product at 0 first gives the same result with straight-line
-/// code that compilers vectorize across channels. The property tests hold
-/// the two forms equal. A `shift` outside `1..=62` yields 0.
+/// Bit-identical to that expression for every input; the property tests hold
+/// the two equal. A `shift` outside `1..=62` yields 0.
+///
+/// # The 32-bit path
+/// For `shift ≥ 33` (a real multiplier below 1/4, as hidden layers have:
+/// one accumulator step is a small fraction of an output step) only the high
+/// word `h = ⌊acc·m / 2^32⌋` of the product is used, which one 32×32→64
+/// multiply (`smull`, `imul`) yields without a 64-bit shift. With
+/// `k = shift − 33`, round half up of `acc·m / 2^shift` is exactly
+/// `((h >> k) + 1) >> 1`: the discarded low word and low bits only lower the
+/// value below a half-step boundary that `2^shift` divides, never across it
+/// (`⌊(⌊p / 2^(s−1)⌋ + 1) / 2⌋ = ⌊(p + 2^(s−1)) / 2^s⌋` for integers, and
+/// `⌊p / 2^(s−1)⌋ = ⌊h / 2^k⌋`). A negative product rounds to a non-positive
+/// value, which the ReLU clamps to 0, so no sign handling is needed.
+///
+/// Smaller shifts take the exact 64-bit path: the product clamped at 0, plus
+/// half of `2^shift`, shifted right.
 #[inline]
 pub fn relu_requantize(acc: i32, m: i32, shift: u8) -> i8 {
+    if (FAST_SHIFT..=62).contains(&shift) {
+        // `|acc·m| < 2^62`, so `h` fits in i32 with room for the `+ 1`.
+        let high = ((i64::from(acc) * i64::from(m)) >> 32) as i32;
+        let rounded = ((high >> u32::from(shift - FAST_SHIFT)) + 1) >> 1;
+        return rounded.clamp(0, 127) as i8;
+    }
     if !(1..=62).contains(&shift) {
         return 0;
     }
@@ -109,6 +130,27 @@ mod tests {
                 for s in 0..=64u8 {
                     let expected = scale_round(acc, m, s).clamp(0, 127) as i8;
                     assert_eq!(relu_requantize(acc, m, s), expected, "{acc} {m} {s}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_32_bit_path_rounds_like_the_64_bit_one_at_every_boundary() {
+        // Accumulators on both sides of each half-step boundary of the output,
+        // for every shift of the 32-bit path and a spread of mantissas.
+        for s in FAST_SHIFT..=62 {
+            for &m in &[1 << 30, (1 << 30) + 1, 1_518_500_250, i32::MAX - 1, i32::MAX] {
+                for q in [0i128, 1, 2, 63, 126, 127, 128] {
+                    // acc·m ≈ (q + ½)·2^s: the tie, and its neighbours.
+                    let centre = ((2 * q + 1) << (s - 1)) / i128::from(m);
+                    for acc in centre - 2..=centre + 2 {
+                        let Ok(acc) = i32::try_from(acc) else { continue };
+                        for acc in [acc, -acc] {
+                            let expected = scale_round(acc, m, s).clamp(0, 127) as i8;
+                            assert_eq!(relu_requantize(acc, m, s), expected, "{acc} {m} {s}");
+                        }
+                    }
                 }
             }
         }

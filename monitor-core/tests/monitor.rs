@@ -23,8 +23,7 @@ fn input<'a>(position: Point, hazards: &'a [Point]) -> StepInput<'a> {
 fn free_space_advances_to_the_furthest_candidate() {
     let owned = model();
     let m = owned.view();
-    let mut monitor =
-        TestMonitor::new(&m, SearchConfig { step: STEP, candidates: u16::MAX }).unwrap();
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(1.0, 0.0)]).unwrap();
     let out = monitor.step(&input(Point::new(0.0, 0.0), &[]));
     assert_eq!(out.decision.status, Status::Tracking);
@@ -39,8 +38,7 @@ fn free_space_advances_to_the_furthest_candidate() {
 fn a_hazard_on_the_path_forces_a_hold_on_the_last_certified_sink() {
     let owned = model();
     let m = owned.view();
-    let mut monitor =
-        TestMonitor::new(&m, SearchConfig { step: STEP, candidates: u16::MAX }).unwrap();
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 0.0)]).unwrap();
     let first = monitor.step(&input(Point::new(0.0, 0.0), &[])).decision;
     assert_eq!(first.status, Status::Tracking);
@@ -61,8 +59,7 @@ fn a_hazard_on_the_path_forces_a_hold_on_the_last_certified_sink() {
 fn nan_and_out_of_range_inputs_fault_without_changing_state() {
     let owned = model();
     let m = owned.view();
-    let mut monitor =
-        TestMonitor::new(&m, SearchConfig { step: STEP, candidates: u16::MAX }).unwrap();
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
     assert_eq!(
         monitor.step(&input(Point::zeros(), &[])).decision.status,
         Status::Fault(FaultReason::NoPath)
@@ -92,8 +89,7 @@ fn nan_and_out_of_range_inputs_fault_without_changing_state() {
 fn reaching_the_final_waypoint_stops() {
     let owned = model();
     let m = owned.view();
-    let mut monitor =
-        TestMonitor::new(&m, SearchConfig { step: STEP, candidates: u16::MAX }).unwrap();
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(0.05, 0.0)]).unwrap();
     let out = monitor.step(&input(Point::zeros(), &[]));
     assert_eq!(out.decision.status, Status::Tracking);
@@ -126,11 +122,11 @@ fn validation_names_each_failure() {
     let owned = model();
     let m = owned.view();
     assert!(matches!(
-        Monitor::<'_, 8, 10, 2>::new(&m, SearchConfig { step: STEP, candidates: u16::MAX }),
+        Monitor::<'_, 8, 10, 2>::new(&m, SearchConfig { step: STEP, candidates: 10 }),
         Err(ModelError::LayerTooWide { layer: 0 })
     ));
     assert!(matches!(
-        Monitor::<'_, 8, 10, 8>::new(&m, SearchConfig { step: 0.0, candidates: u16::MAX }),
+        Monitor::<'_, 8, 10, 8>::new(&m, SearchConfig { step: 0.0, candidates: 10 }),
         Err(ModelError::BadSearchStep)
     ));
 }
@@ -173,4 +169,55 @@ fn nothing_certified_yet_means_no_motion() {
     assert_eq!(out.status, Status::Hold);
     assert_eq!(out.level, None);
     assert!(out.action.as_slice().iter().all(|&a| a == 0.0));
+}
+
+#[test]
+fn a_hazard_beyond_the_workspace_is_tested_at_the_boundary_not_faulted() {
+    let owned = model();
+    let m = owned.view();
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
+    // The workspace bound is 4 m; the path runs along its edge.
+    monitor.set_path(&[Point::new(3.0, 3.9), Point::new(3.9, 3.9)]).unwrap();
+    let far = [Point::new(0.0, 50.0)];
+    let out = monitor.step(&input(Point::new(3.0, 3.9), &far));
+    assert_eq!(out.decision.status, Status::Tracking, "a far hazard must not fault the step");
+    assert!(out.telemetry.hazard_tests > 0);
+    // Beyond the bound but close: clamped to (3.05, 4.0), 0.1 m from the path,
+    // inside the clearance of every candidate, so nothing is certified.
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
+    monitor.set_path(&[Point::new(3.0, 3.9), Point::new(3.9, 3.9)]).unwrap();
+    let near = [Point::new(3.05, 4.2)];
+    let out = monitor.step(&input(Point::new(3.0, 3.9), &near));
+    assert_eq!(out.decision.status, Status::Hold);
+    assert_eq!(out.decision.level, None);
+    // A non-finite hazard is still a sensor fault.
+    let bad = [Point::new(f32::INFINITY, 0.0)];
+    let out = monitor.step(&input(Point::new(3.0, 3.9), &bad));
+    assert_eq!(out.decision.status, Status::Fault(FaultReason::NonFinitePosition));
+}
+
+#[test]
+fn more_candidates_than_the_capacity_are_rejected() {
+    let owned = model();
+    let m = owned.view();
+    let err = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 11 }).unwrap_err();
+    assert_eq!(err, ModelError::TooManyCandidates { requested: 11, capacity: 10 });
+    assert!(TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).is_ok());
+}
+
+#[test]
+fn a_held_sink_reports_the_radius_of_its_certificate() {
+    let owned = model();
+    let m = owned.view();
+    let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
+    monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 0.0)]).unwrap();
+    let first = monitor.step(&input(Point::new(0.0, 0.0), &[])).decision;
+    let hazards = [Point::new(first.sink.x + 0.26, 0.0)];
+    for _ in 0..3 {
+        let held = monitor.step(&input(first.sink, &hazards)).decision;
+        assert_eq!(held.status, Status::Hold);
+        let level = usize::from(held.level.unwrap());
+        assert_eq!(held.radius.to_bits(), m.table.radii.get(level).unwrap().to_bits());
+        assert_eq!(held.sink, monitor.sink());
+    }
 }

@@ -26,7 +26,7 @@ fn step_links_without_a_panic_path() {
     let owned = support::ModelArrays::random_point(1);
     let model = owned.view();
     let mut monitor =
-        PointMonitor::new(&model, SearchConfig { step: 0.01, candidates: u16::MAX }).unwrap();
+        PointMonitor::new(&model, SearchConfig { step: 0.01, candidates: 49 }).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 2.0)]).unwrap();
     let hazards = black_box([Point::new(1.0, 0.5); 8]);
     let intrinsic = black_box([0.1f32; 12]);

@@ -83,7 +83,7 @@ proptest! {
     ) {
         let owned = l1_model();
         let model = owned.view();
-        let mut monitor: Monitor<'_, 8, K, 8> = Monitor::new(&model, SearchConfig { step: STEP, candidates: u16::MAX }).unwrap();
+        let mut monitor: Monitor<'_, 8, K, 8> = Monitor::new(&model, SearchConfig { step: STEP, candidates: K as u16 }).unwrap();
         monitor.set_path(&waypoints).unwrap();
         let path: Path<8> = Path::new(&waypoints, |_| true).unwrap();
         let g = model.geometry;
@@ -136,7 +136,7 @@ proptest! {
     ) {
         let owned = ModelArrays::random_point(3);
         let model = owned.view();
-        let mut monitor: Monitor<'_, 8, 49, 64> = Monitor::new(&model, SearchConfig { step: 0.01, candidates: u16::MAX }).unwrap();
+        let mut monitor: Monitor<'_, 8, 49, 64> = Monitor::new(&model, SearchConfig { step: 0.01, candidates: 49 }).unwrap();
         let waypoints: Vec<Point> = waypoints.into_iter().map(|(x, y)| Point::new(x, y)).collect();
         monitor.set_path(&waypoints).unwrap();
         let hazards: Vec<Point> = hazards.into_iter().map(|(x, y)| Point::new(x, y)).collect();
@@ -161,7 +161,7 @@ proptest! {
         for net in [&model.lyapunov, &model.policy] {
             let q: Vec<i8> = obs.iter().enumerate().map(|(i, &x)| model.scaling.quantize(i, x).unwrap()).collect();
             let u: Vec<f32> = obs.iter().enumerate().map(|(i, &x)| x * model.scaling.inv_step.get(i).unwrap()).collect();
-            let mut partial = [0i32; 64];
+            let mut partial = monitor_core::Partial::<64>::default();
             net.first_layer_partial(&q[2..], &mut partial);
             let mut scratch = monitor_core::Scratch::<64>::default();
             let mut out_q = [0.0f32; 2];
@@ -263,7 +263,7 @@ proptest! {
         let owned = ModelArrays::random_point(seed);
         let model = owned.view();
         for (net, owned_net) in [(&model.lyapunov, &owned.lyapunov), (&model.policy, &owned.policy)] {
-            let mut partial = [0i32; 64];
+            let mut partial = monitor_core::Partial::<64>::default();
             net.first_layer_partial(&x[2..], &mut partial);
             let mut scratch = monitor_core::Scratch::<64>::default();
             let mut out = [0.0f32; 2];
@@ -273,5 +273,21 @@ proptest! {
                 prop_assert_eq!(a.to_bits(), b.to_bits());
             }
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+
+    /// The 32-bit requantization path equals the 64-bit rule on every input.
+    #[test]
+    fn relu_requantize_equals_the_clamped_64_bit_rounding(
+        acc in prop_oneof![any::<i32>(), -100_000i32..100_000],
+        m in (1i32 << 30)..=i32::MAX,
+        shift in 1u8..=62,
+    ) {
+        use monitor_core::requant::{relu_requantize, scale_round};
+        let expected = scale_round(acc, m, shift).clamp(0, 127) as i8;
+        prop_assert_eq!(relu_requantize(acc, m, shift), expected);
     }
 }

@@ -26,7 +26,7 @@ fn telemetry_round_trips() {
     let owned = support::ModelArrays::random_point(7);
     let model = owned.view();
     let mut monitor: Monitor<'_, 4, 49, 64> =
-        Monitor::new(&model, SearchConfig { step: 0.01, candidates: u16::MAX }).unwrap();
+        Monitor::new(&model, SearchConfig { step: 0.01, candidates: 49 }).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(1.0, 1.0)]).unwrap();
     let out =
         monitor.step(&StepInput { position: Point::zeros(), intrinsic: &[0.0; 12], hazards: &[] });

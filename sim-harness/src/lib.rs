@@ -15,4 +15,5 @@ pub mod metrics;
 pub mod planner;
 pub mod plot;
 pub mod robot;
+pub mod shipped;
 pub mod trace;

@@ -31,6 +31,24 @@ fn bad_arguments_fail_clearly() {
 }
 
 #[test]
+fn model_files_are_checked_before_any_episode() {
+    let sweeping = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/sweeping.mfnl");
+    let (ok, err) = run(&["eval", "--robot", "point", "--model", sweeping]);
+    assert!(!ok);
+    assert!(err.contains("is for the sweeping robot, not point"), "{err}");
+    let (ok, err) = run(&["eval", "--robot", "sweeping", "--model", "/nonexistent/m.mfnl"]);
+    assert!(!ok);
+    assert!(err.contains("/nonexistent/m.mfnl"), "{err}");
+    let mut bytes = std::fs::read(sweeping).unwrap();
+    bytes[40] ^= 0x10;
+    let corrupted = std::env::temp_dir().join("sim-harness-cli-corrupted.mfnl");
+    std::fs::write(&corrupted, bytes).unwrap();
+    let (ok, err) = run(&["eval", "--robot", "sweeping", "--model", corrupted.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.to_lowercase().contains("crc"), "{err}");
+}
+
+#[test]
 fn eval_writes_csv_and_a_trace_that_plots() {
     let dir = std::env::temp_dir().join(format!("sim-harness-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -20,12 +20,20 @@
 //!   AVX-VNNI, or AVX-512 VNNI with AVX-512 VL: the multiply-adds of the
 //!   non-negative path become single `vpdpbusd` instructions.
 //!
+//! - [`Backend::ArmDsp`]: the `arm-dsp` feature on `arm` targets with the
+//!   DSP extension (Cortex-M4, M7, M33 with DSP): `sxtb16` and `smlad`, two
+//!   multiply-accumulates per instruction. The host cannot run it; the
+//!   bit-exact firmware replay on QEMU (`tests/firmware_bit_exact.rs`) holds
+//!   it equal to the portable kernel.
+//!
 //! A binary built with AVX2 enabled faults with an illegal instruction on a CPU
 //! without AVX2: that is the contract of `target-feature`.
 //!
 //! [`dot_i8`] is always the portable kernel: the monitor calls it on the short
 //! rows of layer 0 only.
 
+#[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+mod arm;
 pub mod portable;
 #[cfg(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"))]
 mod x86;
@@ -42,21 +50,24 @@ pub enum Backend {
     Avx2,
     /// AVX2 with 256-bit VNNI: `vpdpbusd` on 32 bytes at a time.
     AvxVnni,
+    /// Cortex-M DSP extension: `sxtb16` and `smlad` on 4 bytes at a time.
+    ArmDsp,
 }
 
 /// The implementation of [`matvec_i8`] in this build; see the
 /// [module documentation](self).
-pub const BACKEND: Backend =
-    if cfg!(not(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"))) {
-        Backend::Portable
-    } else if cfg!(any(
-        target_feature = "avxvnni",
-        all(target_feature = "avx512vnni", target_feature = "avx512vl")
-    )) {
-        Backend::AvxVnni
-    } else {
-        Backend::Avx2
-    };
+pub const BACKEND: Backend = if cfg!(all(feature = "arm-dsp", target_arch = "arm")) {
+    Backend::ArmDsp
+} else if cfg!(not(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"))) {
+    Backend::Portable
+} else if cfg!(any(
+    target_feature = "avxvnni",
+    all(target_feature = "avx512vnni", target_feature = "avx512vl")
+)) {
+    Backend::AvxVnni
+} else {
+    Backend::Avx2
+};
 
 /// `acc[o] += Σ_i w[o·n + i] · x[i]` for every whole row `o` of the row-major
 /// `weights`, `n` wide, where each byte of `weights` is an `i8` bit pattern.
@@ -88,6 +99,23 @@ pub const BACKEND: Backend =
 pub fn matvec_i8(weights: &[u8], n: usize, x: &[i8], acc: &mut [i32]) {
     #[cfg(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"))]
     x86::matvec_i8(weights, n, x, acc);
-    #[cfg(not(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    arm::matvec_i8(weights, n, x, acc);
+    #[cfg(not(any(
+        all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"),
+        all(feature = "arm-dsp", target_arch = "arm")
+    )))]
     portable::matvec_i8(weights, n, x, acc);
+}
+
+/// `acc + w.lo · g.lo + w.hi · g.hi` on two `i16` halves per word (`lo` in
+/// bits 0..16), each addition wrapping: layer 0's two goal columns against
+/// the goal vector. Equal to [`portable::pair_mac`] bit for bit; one `smlad`
+/// with [`Backend::ArmDsp`].
+#[inline(always)]
+pub fn pair_mac(acc: i32, weights: u32, goal: u32) -> i32 {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::pair_mac(acc, weights, goal);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    portable::pair_mac(acc, weights, goal)
 }

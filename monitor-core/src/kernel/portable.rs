@@ -60,3 +60,19 @@ pub fn matvec_i8(weights: &[u8], n: usize, x: &[i8], acc: &mut [i32]) {
         *a = a.wrapping_add(dot_i8(row, x));
     }
 }
+
+/// `acc + w.lo · g.lo + w.hi · g.hi`, where each word holds two `i16`
+/// halves (`lo` in bits 0..16). Each addition wraps.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::portable::pair_mac;
+/// let pack = |lo: i16, hi: i16| u32::from(lo as u16) | (u32::from(hi as u16) << 16);
+/// assert_eq!(pair_mac(10, pack(3, -4), pack(-5, 7)), 10 - 15 - 28);
+/// ```
+#[inline]
+pub fn pair_mac(acc: i32, weights: u32, goal: u32) -> i32 {
+    let half = |word: u32, hi: bool| i32::from((if hi { word >> 16 } else { word }) as u16 as i16);
+    acc.wrapping_add(half(weights, false) * half(goal, false))
+        .wrapping_add(half(weights, true) * half(goal, true))
+}

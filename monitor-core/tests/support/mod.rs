@@ -1,6 +1,11 @@
 //! Model fixtures for tests and benches, built on model-bundle's owned arrays.
 #![allow(dead_code)]
 
+mod geometry;
+
+// Not every includer uses both.
+#[allow(unused_imports)]
+pub use geometry::{point_geometry, sweeping_geometry};
 pub use model_bundle::ModelArrays;
 use model_bundle::{LayerArrays, NetArrays};
 use monitor_core::Geometry;
@@ -91,26 +96,5 @@ impl Fixtures for ModelArrays {
         arrays.set_inv_step(&[1.0 / step, 1.0 / step]);
         arrays.set_table(keys, keys);
         arrays
-    }
-}
-
-pub fn point_geometry() -> Geometry {
-    Geometry {
-        robot_radius: 0.3,
-        hazard_radius: 0.2,
-        safety_margin: 0.0,
-        goal_tolerance: 0.3,
-        workspace_bound: 10.0,
-    }
-}
-
-/// The sweeping robot's geometry in a ±4 m workspace.
-pub fn sweeping_geometry() -> Geometry {
-    Geometry {
-        robot_radius: 0.1,
-        hazard_radius: 0.15,
-        safety_margin: 0.0,
-        goal_tolerance: 0.1,
-        workspace_bound: 4.0,
     }
 }

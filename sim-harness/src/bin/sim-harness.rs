@@ -17,6 +17,7 @@ use sim_harness::metrics::{EpisodeResult, Summary};
 use sim_harness::planner::Algorithm;
 use sim_harness::plot::plot_episode;
 use sim_harness::robot::RobotKind;
+use sim_harness::shipped;
 use sim_harness::trace::TraceLine;
 
 #[derive(Debug, Parser)]
@@ -49,6 +50,9 @@ struct EvalArgs {
     /// Run every episode on this map file (TOML or JSON) instead of seeded maps.
     #[arg(long)]
     map: Option<PathBuf>,
+    /// The model bundle to run [default: the shipped `models/<robot>.mfnl`].
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Number of episodes.
     #[arg(long, default_value_t = 100)]
     episodes: usize,
@@ -134,24 +138,18 @@ fn eval(args: &EvalArgs) -> Result<()> {
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    if args.robot != RobotKind::Sweeping {
-        bail!(
-            "no model ships for the {} robot yet: only sweeping has its exact analytic model",
-            args.robot
-        );
-    }
     let map = match &args.map {
         Some(path) => Some(Arc::new(load_map(path, args.robot)?)),
         None => None,
     };
-    // The monitor's workspace bound covers the map with a metre to spare.
     let half_extent = map.as_ref().map_or(level.half_extent(args.robot), |m| {
         let b = m.bounds();
         b.lower.iter().chain(&b.upper).fold(0.0f64, |h, c| h.max(c.abs()))
     });
-    let arrays = analytic::sweeping_model(half_extent as f32 + 1.0)
-        .context("building the analytic model")?;
-    let model = arrays.view();
+    let path = args.model.clone().unwrap_or_else(|| shipped::default_bundle(args.robot));
+    let bundle = shipped::load(&path, args.robot, half_extent)
+        .with_context(|| format!("loading the model for the {} robot", args.robot))?;
+    let model = bundle.arrays.view();
     let config = EpisodeConfig {
         map,
         robot: args.robot,
@@ -160,7 +158,10 @@ fn eval(args: &EvalArgs) -> Result<()> {
             PlannerArg::Rrt => Algorithm::Rrt,
             PlannerArg::RrtStar => Algorithm::RrtStar,
         },
-        planner_margin: args.planner_margin.or(Some(analytic::SWEEPING_PLANNER_MARGIN)),
+        planner_margin: args.planner_margin.or(match args.robot {
+            RobotKind::Sweeping => Some(analytic::SWEEPING_PLANNER_MARGIN),
+            RobotKind::Point | RobotKind::Car => None,
+        }),
         hardware: hardware(args)?,
         search: analytic::search_config(args.robot),
     };

@@ -1,0 +1,89 @@
+//! The models that ship in the repository's `models/` folder, and loading a
+//! bundle for the robot and the map it is to drive.
+//!
+//! A bundle carries the robot's geometry, including the workspace bound that
+//! the monitor rejects positions and hazards beyond. Loading checks both
+//! against the run before any episode starts, so that a wrong file is one
+//! clear error instead of a run of faulting episodes.
+
+use std::path::{Path, PathBuf};
+
+use model_bundle::{FileError, OwnedBundle};
+use monitor_core::RobotId;
+
+use crate::robot::RobotKind;
+
+/// The repository's `models/` folder.
+pub fn models_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../models")
+}
+
+/// The shipped bundle of `robot`: `models/<robot>.mfnl`.
+pub fn default_bundle(robot: RobotKind) -> PathBuf {
+    models_dir().join(format!("{}.mfnl", robot.name()))
+}
+
+/// The bundle's name for `robot`.
+pub fn robot_id(robot: RobotKind) -> RobotId {
+    match robot {
+        RobotKind::Sweeping => RobotId::Sweeping,
+        RobotKind::Point => RobotId::Point,
+        RobotKind::Car => RobotId::Car,
+    }
+}
+
+/// A bundle that cannot drive the requested run.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file is missing, unreadable or rejected by the decoder.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The bundle drives another robot.
+    #[error("{path}: the model is for the {found} robot, not {wanted}")]
+    WrongRobot {
+        /// The bundle file.
+        path: PathBuf,
+        /// The robot of the bundle.
+        found: RobotId,
+        /// The robot of the run.
+        wanted: RobotKind,
+    },
+    /// The map reaches beyond the model's workspace bound.
+    #[error(
+        "{path}: the model's workspace bound {bound} m does not cover the map (half extent {needed} m)"
+    )]
+    WorkspaceTooSmall {
+        /// The bundle file.
+        path: PathBuf,
+        /// The model's bound.
+        bound: f32,
+        /// The map's largest coordinate.
+        needed: f64,
+    },
+}
+
+/// Reads the bundle at `path` for `robot` on a map whose coordinates stay
+/// within `half_extent` of the origin.
+///
+/// # Errors
+/// [`LoadError`] when the file does not decode, is for another robot, or its
+/// workspace bound is smaller than the map.
+pub fn load(path: &Path, robot: RobotKind, half_extent: f64) -> Result<OwnedBundle, LoadError> {
+    let bundle = OwnedBundle::read(path)?;
+    if bundle.robot != robot_id(robot) {
+        return Err(LoadError::WrongRobot {
+            path: path.to_owned(),
+            found: bundle.robot,
+            wanted: robot,
+        });
+    }
+    let bound = bundle.arrays.geometry.workspace_bound;
+    if f64::from(bound) < half_extent {
+        return Err(LoadError::WorkspaceTooSmall {
+            path: path.to_owned(),
+            bound,
+            needed: half_extent,
+        });
+    }
+    Ok(bundle)
+}
