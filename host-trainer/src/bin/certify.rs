@@ -1,0 +1,146 @@
+//! Quantizes a trained model, builds and checks its radius table, and writes
+//! the bundle and the report.
+//!
+//! ```text
+//! certify --robot point --model models/trained/point --out models/point.mfnl
+//! certify --robot sweeping --analytic            # the exact sweeping model, report only
+//! ```
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use host_trainer::artifact::{Artifact, git_commit};
+use host_trainer::export::report::write_report;
+use host_trainer::export::robot::{RobotSpec, sweeping_exact};
+use host_trainer::export::{ExportConfig, export_bundle};
+use host_trainer::nn::Mlp;
+use host_trainer::quantize::state_box::StateBox;
+use model_bundle::{OwnedBundle, OwnedProvenance};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use sim_harness::robot::RobotKind;
+
+/// Certify a trained model for the monitor.
+#[derive(Debug, Parser)]
+struct Args {
+    /// Robot: sweeping, point or car.
+    #[arg(long)]
+    robot: RobotKind,
+    /// Directory of the trained model (`v.json`, `policy.json`, `obs_box.json`, `provenance.json`).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Certify sim-harness's exact sweeping model instead of a trained one.
+    #[arg(long)]
+    analytic: bool,
+    /// Bundle file to write.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Report stem: writes `<stem>.md` and `<stem>.csv` (default `results/certify-<robot>`).
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Number of table keys.
+    #[arg(long, default_value_t = 64)]
+    keys: usize,
+    /// Random starts per key.
+    #[arg(long, default_value_t = 1024)]
+    starts: usize,
+    /// Uniform box states of the error measurement.
+    #[arg(long, default_value_t = 1_000_000)]
+    error_samples: usize,
+    /// Accepted states of the independent check, over all keys.
+    #[arg(long, default_value_t = 1_000_000)]
+    check_samples: usize,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Hidden-layer output scale over the largest calibration activation.
+    #[arg(long, default_value_t = 1.1)]
+    headroom: f32,
+}
+
+/// States of the visited range, as the calibration set.
+const CALIBRATION_STATES: usize = 65_536;
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let spec = RobotSpec::new(args.robot);
+    let (v, policy, visited, sink, provenance) = load(&args)?;
+    let mut config = ExportConfig {
+        error_samples: args.error_samples,
+        check_samples: args.check_samples,
+        seed: args.seed,
+        ..ExportConfig::default()
+    };
+    config.quantize.headroom = args.headroom;
+    config.table.keys = args.keys;
+    config.table.starts = args.starts;
+    config.table.seed = args.seed;
+    let g = spec.goal_half_width;
+    let state_box = StateBox::from_ranges(&visited.0, &visited.1, g, spec.margin)?;
+    // Calibration: uniform over the visited range (the artifact keeps its
+    // bounds, not the replay states themselves).
+    let calib_box = StateBox::from_ranges(&visited.0, &visited.1, g, 0.0)?;
+    let calib = calib_box
+        .sample_matrix(&mut ChaCha8Rng::seed_from_u64(args.seed ^ 0xCA11), CALIBRATION_STATES);
+    let certified = export_bundle(&v, &policy, &sink, &calib, state_box, spec.geometry, &config)?;
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let stem = args
+        .report
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("results/certify-{}", args.robot)));
+    write_report(&certified, args.robot.name(), &command, &stem)?;
+    let violations: usize = certified.checks.iter().map(|c| c.violations_q + c.violations_f).sum();
+    println!(
+        "{}: bound {:.5}, table in {:.2} s, check violations {violations}, report {}.md",
+        args.robot,
+        certified.table.bound,
+        certified.table_seconds,
+        stem.display()
+    );
+    if let Some(out) = &args.out {
+        let names = spec.observation_names();
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        let bundle = OwnedBundle::new(spec.robot_id(), &names, provenance, certified.arrays);
+        bundle.write(out).with_context(|| format!("writing {}", out.display()))?;
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// Visited minimum and maximum per observation dimension.
+type Range = (Vec<f32>, Vec<f32>);
+
+/// What [`load`] returns.
+type Loaded = (Mlp, Mlp, Range, Vec<f32>, OwnedProvenance);
+
+/// The networks, the visited range, the training sink and the provenance.
+fn load(args: &Args) -> Result<Loaded> {
+    let created_by = format!("certify {}", env!("CARGO_PKG_VERSION"));
+    if args.analytic {
+        if args.robot != RobotKind::Sweeping {
+            bail!("--analytic exists for the sweeping robot only, not {}", args.robot);
+        }
+        let (v, pi) = sweeping_exact();
+        let provenance = OwnedProvenance { seed: 0, commit: git_commit(), steps: 0, created_by };
+        return Ok((v, pi, (vec![0.0; 2], vec![0.0; 2]), vec![0.0; 2], provenance));
+    }
+    let Some(dir) = &args.model else { bail!("give --model DIR or --analytic") };
+    let artifact = Artifact::load(dir).with_context(|| format!("loading {}", dir.display()))?;
+    let Some(v) = artifact.v else {
+        bail!("{}: no v.json (a TD3 baseline has no V to certify)", dir.display())
+    };
+    if artifact.provenance.robot != args.robot {
+        bail!("{} holds a {} model, not {}", dir.display(), artifact.provenance.robot, args.robot);
+    }
+    let p = &artifact.provenance;
+    let provenance = OwnedProvenance {
+        seed: p.seed,
+        commit: p.git_commit.clone(),
+        steps: p.steps as u64,
+        created_by,
+    };
+    let sink = artifact.provenance.sink.clone();
+    let visited = (artifact.obs_box.min, artifact.obs_box.max);
+    Ok((v, artifact.policy, visited, sink, provenance))
+}

@@ -1,0 +1,389 @@
+//! `host-trainer`: train, post-learn, evaluate, plot and benchmark.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use host_trainer::artifact::{Artifact, Provenance, git_commit};
+use host_trainer::bench::UpdateBench;
+use host_trainer::config::{Algo, TrainConfig};
+use host_trainer::env::{EnvSettings, GoalEnv};
+use host_trainer::evaluate::{
+    LyapunovQuality, ObsBox, ReachSummary, collect, lyapunov_quality, reach_rate,
+};
+use host_trainer::log::{MetricLog, read_columns};
+use host_trainer::lyapunov::RiskMargins;
+use host_trainer::nn::Mlp;
+use host_trainer::plot::{Curve, plot_curves};
+use host_trainer::postlearn::{PostLearnConfig, post_learn};
+use host_trainer::train::{RunDir, Trainer};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim_harness::robot::RobotKind;
+
+/// Seed offsets of the final measurements, so that every model of a robot is measured on the
+/// same episodes and goals.
+const REACH_SEED: u64 = 1_000;
+const QUALITY_SEED: u64 = 2_000;
+
+#[derive(Parser)]
+#[command(version, about = "Co-learning of a policy and its Twin Neural Lyapunov Function")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train a controller (and V when co-learning), then measure and save it.
+    Train(TrainArgs),
+    /// Fit V and the Lyapunov-Q to a frozen controller.
+    Postlearn(PostArgs),
+    /// Reach rate and Lyapunov quality of a saved model.
+    Eval(EvalArgs),
+    /// Draw training curves from CSV logs.
+    Plot(PlotArgs),
+    /// Full co-learning updates per second.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args)]
+struct TrainArgs {
+    /// Robot (defaults come from it); overrides the TOML file.
+    #[arg(long)]
+    robot: Option<RobotKind>,
+    /// Learner: colearn or td3.
+    #[arg(long, value_parser = parse_algo)]
+    algo: Option<Algo>,
+    /// Environment steps.
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// TOML configuration; fields it omits come from the robot's defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run folder: train.csv, checkpoint.bin, config.toml, model/.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue from `<out>/checkpoint.bin` (with `--steps`, to a new total).
+    #[arg(long)]
+    resume: bool,
+    /// Also copy the saved model here (e.g. models/trained/point).
+    #[arg(long)]
+    export: Option<PathBuf>,
+    /// Episodes of the final reach-rate measurement.
+    #[arg(long, default_value_t = 1000)]
+    eval_episodes: usize,
+    /// Transitions of the final Lyapunov-quality measurement.
+    #[arg(long, default_value_t = 100_000)]
+    eval_transitions: usize,
+}
+
+#[derive(clap::Args)]
+struct PostArgs {
+    /// Folder with the frozen controller's policy.json (and provenance.json).
+    #[arg(long)]
+    model: PathBuf,
+    /// Output folder of the post-learned model.
+    #[arg(long)]
+    out: PathBuf,
+    /// Transitions of training data.
+    #[arg(long, default_value_t = 200_000)]
+    transitions: usize,
+    /// V updates.
+    #[arg(long, default_value_t = 20_000)]
+    updates: usize,
+    /// Minibatch size.
+    #[arg(long, default_value_t = 256)]
+    batch_size: usize,
+    /// Seed of the data and the initialisation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Transitions of the Lyapunov-quality measurement.
+    #[arg(long, default_value_t = 100_000)]
+    eval_transitions: usize,
+    /// Constant decrease margin (default: the controller's training config).
+    #[arg(long)]
+    margin: Option<f32>,
+}
+
+#[derive(clap::Args)]
+struct EvalArgs {
+    /// Model folder.
+    #[arg(long)]
+    model: PathBuf,
+    /// Reach-rate episodes.
+    #[arg(long, default_value_t = 1000)]
+    episodes: usize,
+    /// Lyapunov-quality transitions.
+    #[arg(long, default_value_t = 100_000)]
+    transitions: usize,
+    /// Seed (the training seed reproduces the numbers stored at export).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Also print where V fails (by distance to the goal, step length, receding steps).
+    #[arg(long)]
+    breakdown: bool,
+}
+
+#[derive(clap::Args)]
+struct PlotArgs {
+    /// `label=path/to/train.csv`, repeatable.
+    #[arg(long = "run", required = true)]
+    runs: Vec<String>,
+    /// Column to plot against env_steps.
+    #[arg(long, default_value = "eval_return")]
+    y: String,
+    /// Picture (.svg).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Robot whose default sizes are timed.
+    #[arg(long, default_value = "point")]
+    robot: RobotKind,
+    /// Timed updates.
+    #[arg(long, default_value_t = 300)]
+    iters: usize,
+    /// Batch size (default: the robot's).
+    #[arg(long)]
+    batch_size: Option<usize>,
+}
+
+fn parse_algo(s: &str) -> Result<Algo, String> {
+    match s {
+        "colearn" => Ok(Algo::Colearn),
+        "td3" => Ok(Algo::Td3),
+        _ => Err(format!("unknown algo {s:?}: expected colearn or td3")),
+    }
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Train(a) => train(a),
+        Command::Postlearn(a) => postlearn(a),
+        Command::Eval(a) => eval(a),
+        Command::Plot(a) => plot(a),
+        Command::Bench(a) => bench(a),
+    }
+}
+
+fn config_of(a: &TrainArgs) -> Result<TrainConfig> {
+    let mut c = match (&a.config, a.robot) {
+        (Some(path), _) => TrainConfig::from_toml_file(path)?,
+        (None, Some(robot)) => TrainConfig::defaults(robot, a.algo.unwrap_or(Algo::Colearn)),
+        (None, None) => bail!("give --robot or --config"),
+    };
+    if let Some(r) = a.robot.filter(|r| *r != c.robot) {
+        let algo = a.algo.unwrap_or(c.algo);
+        c = TrainConfig { seed: c.seed, steps: c.steps, ..TrainConfig::defaults(r, algo) };
+    }
+    c.algo = a.algo.unwrap_or(c.algo);
+    c.steps = a.steps.unwrap_or(c.steps);
+    c.seed = a.seed.unwrap_or(c.seed);
+    c.validate()?;
+    Ok(c)
+}
+
+fn train(a: TrainArgs) -> Result<()> {
+    let dir = RunDir(a.out.clone());
+    std::fs::create_dir_all(&dir.0).with_context(|| format!("creating {}", dir.0.display()))?;
+    let mut trainer = if a.resume {
+        let mut t = Trainer::load(&dir.checkpoint())?;
+        if let Some(s) = a.steps {
+            t.config.steps = s;
+        }
+        t
+    } else {
+        let _ = std::fs::remove_file(dir.log());
+        Trainer::new(config_of(&a)?)?
+    };
+    std::fs::write(dir.config(), trainer.config.to_toml())
+        .with_context(|| dir.config().display().to_string())?;
+    let mut log = MetricLog::append(&dir.log())?;
+    let bar = ProgressBar::new(trainer.config.steps as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}",
+    )?);
+    bar.set_position(trainer.env_steps as u64);
+    trainer.run(&mut log, Some(&dir.checkpoint()), &mut |steps, msg| {
+        bar.set_position(steps as u64);
+        if !msg.is_empty() {
+            bar.set_message(msg.to_owned());
+        }
+    })?;
+    bar.finish();
+    let c = &trainer.config;
+    let policy = trainer.agent.export_actor();
+    let v = trainer.agent.tnlf.as_ref().map(|t| t.export_v(&trainer.agent.norm));
+    let provenance = Provenance {
+        robot: c.robot,
+        algo: c.algo.name().into(),
+        seed: c.seed,
+        steps: trainer.env_steps,
+        git_commit: git_commit(),
+        sink: trainer.sink().to_vec(),
+        abs_v_sink: None,
+        reach: None,
+        lyapunov: None,
+        config: c.to_toml(),
+    };
+    println!("wall seconds (training): {:.1}", trainer.elapsed_before);
+    let art = measure(
+        policy,
+        v,
+        provenance,
+        EnvSettings::from_config(c),
+        c.seed,
+        a.eval_episodes,
+        a.eval_transitions,
+    );
+    art.save(&dir.0.join("model"))?;
+    if let Some(export) = &a.export {
+        art.save(export)?;
+    }
+    Ok(())
+}
+
+/// Measures reach rate, Lyapunov quality and the observation box, and prints them.
+fn measure(
+    policy: Mlp,
+    v: Option<Mlp>,
+    mut provenance: Provenance,
+    env: EnvSettings,
+    seed: u64,
+    episodes: usize,
+    transitions: usize,
+) -> Artifact {
+    let robot = provenance.robot;
+    let reach =
+        (episodes > 0).then(|| reach_rate(&policy, robot, env, episodes, seed + REACH_SEED));
+    let data = collect(&policy, robot, env, transitions.max(1), seed + QUALITY_SEED);
+    let lyapunov = v.as_ref().map(|v| lyapunov_quality(v, &data, &provenance.sink));
+    provenance.abs_v_sink = lyapunov.map(|q| q.abs_v_sink);
+    provenance.reach = reach;
+    provenance.lyapunov = lyapunov;
+    print_measures(reach.as_ref(), lyapunov.as_ref());
+    Artifact { policy, v, obs_box: ObsBox::of(&data.obs), provenance }
+}
+
+fn print_measures(reach: Option<&ReachSummary>, q: Option<&LyapunovQuality>) {
+    if let Some(r) = reach {
+        println!(
+            "reach rate {:.4} over {} episodes, mean return {:.2}, mean steps {:.1}",
+            r.reach_rate, r.episodes, r.mean_return, r.mean_steps_reached
+        );
+    }
+    if let Some(q) = q {
+        println!(
+            "lyapunov over {} transitions: V(s)>0 {:.5}  V(s')>0 {:.5}  decrease {:.5}  all {:.5}  |V(s_o)| {:.2e}",
+            q.transitions, q.positive_s, q.positive_next, q.decrease, q.satisfied, q.abs_v_sink
+        );
+    }
+}
+
+fn env_of(model: &Artifact) -> Result<EnvSettings> {
+    let c: TrainConfig =
+        toml::from_str(&model.provenance.config).context("provenance.json: config")?;
+    Ok(EnvSettings::from_config(&c))
+}
+
+fn postlearn(a: PostArgs) -> Result<()> {
+    let model = Artifact::load(&a.model)?;
+    let env = env_of(&model)?;
+    let c: TrainConfig = toml::from_str(&model.provenance.config)?;
+    let robot = model.provenance.robot;
+    let cfg = PostLearnConfig {
+        robot,
+        env,
+        transitions: a.transitions,
+        updates: a.updates,
+        batch_size: a.batch_size,
+        hidden: TrainConfig::defaults(robot, Algo::Colearn).lyap_hidden,
+        lr: c.lr_lyap,
+        margins: RiskMargins {
+            decrease: a.margin.unwrap_or(c.lyap_margin),
+            positive: c.lyap_pos_margin,
+        },
+        seed: a.seed,
+    };
+    let t = std::time::Instant::now();
+    let fitted = post_learn(&model.policy, &cfg);
+    println!(
+        "post-learned V in {:.1} s, final batch satisfaction {:.5}",
+        t.elapsed().as_secs_f64(),
+        fitted.final_batch_satisfied
+    );
+    let provenance = Provenance {
+        algo: format!("postlearn({})", model.provenance.algo),
+        steps: a.updates,
+        git_commit: git_commit(),
+        sink: fitted.sink.clone(),
+        ..model.provenance.clone()
+    };
+    let art = measure(
+        model.policy,
+        Some(fitted.v),
+        provenance,
+        env,
+        model.provenance.seed,
+        0,
+        a.eval_transitions,
+    );
+    art.save(&a.out)?;
+    Ok(())
+}
+
+fn eval(a: EvalArgs) -> Result<()> {
+    let model = Artifact::load(&a.model)?;
+    let env = env_of(&model)?;
+    let seed = a.seed.unwrap_or(model.provenance.seed);
+    let sink = GoalEnv::new(model.provenance.robot, env).sink_obs();
+    check_dims(&model.policy, sink.len(), &a.model)?;
+    if let (true, Some(v)) = (a.breakdown, &model.v) {
+        let robot = model.provenance.robot;
+        let data = collect(&model.policy, robot, env, a.transitions.max(1), seed + QUALITY_SEED);
+        print!("{}", host_trainer::diagnose::format(&host_trainer::diagnose::breakdown(v, &data)));
+    }
+    let art =
+        measure(model.policy, model.v, model.provenance, env, seed, a.episodes, a.transitions);
+    println!("{}", serde_json::to_string_pretty(&art.provenance.lyapunov)?);
+    Ok(())
+}
+
+fn check_dims(policy: &Mlp, obs_dim: usize, path: &Path) -> Result<()> {
+    if policy.inputs() != obs_dim {
+        bail!(
+            "{}: policy takes {} inputs, the robot observes {obs_dim}",
+            path.display(),
+            policy.inputs()
+        );
+    }
+    Ok(())
+}
+
+fn plot(a: PlotArgs) -> Result<()> {
+    let mut curves = Vec::new();
+    for run in &a.runs {
+        let (label, path) =
+            run.split_once('=').with_context(|| format!("--run {run:?}: expected label=path"))?;
+        curves.push(Curve {
+            label: label.into(),
+            points: read_columns(Path::new(path), "env_steps", &a.y)?,
+        });
+    }
+    plot_curves(&curves, &a.y, &a.out)?;
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
+fn bench(a: BenchArgs) -> Result<()> {
+    let mut c = TrainConfig::defaults(a.robot, Algo::Colearn);
+    c.batch_size = a.batch_size.unwrap_or(c.batch_size);
+    let ups = UpdateBench::new(&c).updates_per_second(a.iters);
+    println!("robot={} batch={} updates_per_s={ups:.1}", a.robot, c.batch_size);
+    Ok(())
+}

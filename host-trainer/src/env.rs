@@ -1,0 +1,368 @@
+//! Goal-conditioned, hazard-free training environments over any [`Robot`].
+//!
+//! The observation is the robot's own: `[goal − position, intrinsic sensors]` (world frame,
+//! `sim_harness::robot`). The reward is Eq. 10 of the paper scaled by `progress_scale` (10 in
+//! the authors' code), plus `arrival_bonus` (20) on the step that ends within the robot's goal
+//! tolerance. Arrival is terminal (no bootstrapping); running out of steps is a truncation.
+//!
+//! **Sink.** Because the observation is goal-relative, the sink `s_o` is the same vector for
+//! every goal: the goal vector at zero followed by [`Robot::rest_intrinsic_obs`] (the sweeping
+//! robot: `[0, 0]`; the point: accelerometer `(0, 0, 9.81)`, gyro, magnetometer and velocimeter
+//! zero; the car: the same with zero ball velocity and a zero ball orientation matrix).
+//!
+//! **Goals.** [`GoalSampler`] mixes near goals (the monitor's sink regime, a sink a few tenths
+//! of a metre ahead) with far goals, and on arrival [`EnvBatch`] may draw the next goal around
+//! the robot as it is, still moving, so that the policy and V see moving starts too.
+
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use sim_harness::robot::{Robot, RobotKind, make_robot};
+
+use crate::config::{GoalConfig, TrainConfig};
+
+/// Draws goals around a position: distance from the near or the far range, direction uniform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalSampler {
+    /// The distribution.
+    pub config: GoalConfig,
+}
+
+impl GoalSampler {
+    /// A goal around `from`.
+    pub fn sample(&self, rng: &mut dyn RngCore, from: [f64; 2]) -> [f64; 2] {
+        let c = &self.config;
+        let range = if rng.random::<f64>() < c.near_fraction { c.near } else { c.far };
+        let r = if range[1] > range[0] { rng.random_range(range[0]..range[1]) } else { range[0] };
+        let phi = rng.random_range(0.0..std::f64::consts::TAU);
+        [from[0] + r * phi.cos(), from[1] + r * phi.sin()]
+    }
+}
+
+/// The result of one [`GoalEnv::step`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transition {
+    /// Observation after the step.
+    pub obs: Vec<f64>,
+    /// Reward of the step.
+    pub reward: f64,
+    /// The episode ended (arrival or truncation).
+    pub done: bool,
+    /// The robot ended within the goal tolerance: terminal, do not bootstrap.
+    pub reached: bool,
+    /// The episode ran out of steps: not terminal, bootstrap.
+    pub truncated: bool,
+    /// Distance to the goal after the step, metres.
+    pub distance: f64,
+}
+
+/// Settings of a [`GoalEnv`] other than the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvSettings {
+    /// The goal distribution and episode limit.
+    pub goals: GoalConfig,
+    /// Reward per metre of progress.
+    pub progress_scale: f64,
+    /// Reward on arrival.
+    pub arrival_bonus: f64,
+}
+
+impl EnvSettings {
+    /// The environment part of a training configuration.
+    pub fn from_config(c: &TrainConfig) -> EnvSettings {
+        EnvSettings {
+            goals: c.goals,
+            progress_scale: c.progress_scale,
+            arrival_bonus: c.arrival_bonus,
+        }
+    }
+}
+
+/// One robot chasing goals on an empty floor.
+#[derive(Debug, Clone)]
+pub struct GoalEnv {
+    robot: Box<dyn Robot>,
+    settings: EnvSettings,
+    goal: [f64; 2],
+    steps: usize,
+    tolerance: f64,
+}
+
+impl GoalEnv {
+    /// An environment for `kind`; call [`GoalEnv::reset`] before stepping.
+    pub fn new(kind: RobotKind, settings: EnvSettings) -> GoalEnv {
+        GoalEnv {
+            robot: make_robot(kind),
+            settings,
+            goal: [0.0; 2],
+            steps: 0,
+            tolerance: kind.geometry().goal_tolerance,
+        }
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.robot.obs_dim()
+    }
+
+    /// Action length.
+    pub fn action_dim(&self) -> usize {
+        self.robot.action_dim()
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &dyn Robot {
+        self.robot.as_ref()
+    }
+
+    /// The current goal.
+    pub fn goal(&self) -> [f64; 2] {
+        self.goal
+    }
+
+    /// The sink observation `s_o` (module docs); the same for every goal.
+    pub fn sink_obs(&self) -> Vec<f64> {
+        let mut s = vec![0.0; self.obs_dim()];
+        self.robot.rest_intrinsic_obs(&mut s[2..]);
+        s
+    }
+
+    /// Puts the robot at rest at the origin with a random heading and draws a goal.
+    pub fn reset(&mut self, rng: &mut dyn RngCore) -> Vec<f64> {
+        self.robot.reset(rng, [0.0, 0.0]);
+        self.retarget(rng)
+    }
+
+    /// Draws a new goal around the robot as it is (possibly moving) and restarts the step count.
+    pub fn retarget(&mut self, rng: &mut dyn RngCore) -> Vec<f64> {
+        let sampler = GoalSampler { config: self.settings.goals };
+        self.goal = sampler.sample(rng, self.robot.position());
+        self.steps = 0;
+        self.observation()
+    }
+
+    /// Sets the goal explicitly (evaluation) and restarts the step count.
+    pub fn set_goal(&mut self, goal: [f64; 2]) -> Vec<f64> {
+        self.goal = goal;
+        self.steps = 0;
+        self.observation()
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> Vec<f64> {
+        let mut o = vec![0.0; self.obs_dim()];
+        self.robot.observation(self.goal, &mut o);
+        o
+    }
+
+    /// Distance from the robot to the goal.
+    pub fn distance(&self) -> f64 {
+        let p = self.robot.position();
+        (self.goal[0] - p[0]).hypot(self.goal[1] - p[1])
+    }
+
+    /// Applies `action` for one control step.
+    ///
+    /// # Panics
+    /// If `action.len() < self.action_dim()`.
+    pub fn step(&mut self, action: &[f64]) -> Transition {
+        let before = self.distance();
+        self.robot.step(action);
+        self.steps += 1;
+        let distance = self.distance();
+        let reached = distance <= self.tolerance;
+        let truncated = !reached && self.steps >= self.settings.goals.max_episode_steps;
+        let mut reward = self.settings.progress_scale * (before - distance);
+        if reached {
+            reward += self.settings.arrival_bonus;
+        }
+        Transition {
+            obs: self.observation(),
+            reward,
+            done: reached || truncated,
+            reached,
+            truncated,
+            distance,
+        }
+    }
+}
+
+/// One environment's share of a batch step: environment, stream, observation, running return
+/// and action.
+type Lane<'a> =
+    (((&'a mut GoalEnv, &'a mut ChaCha8Rng), &'a mut Vec<f64>), (&'a mut f64, &'a Vec<f64>));
+
+/// One transition of an [`EnvBatch`], with the observation it started from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchStep {
+    /// Observation before the step.
+    pub obs: Vec<f64>,
+    /// The action applied (after clipping to `[-1, 1]`).
+    pub action: Vec<f64>,
+    /// The step itself; `transition.obs` is the true next observation even when the
+    /// environment was reset afterwards.
+    pub transition: Transition,
+    /// On the last step of an episode, its undiscounted return.
+    pub episode_return: Option<f64>,
+}
+
+/// `N` environments, each with its own random stream, reset automatically when an episode ends.
+///
+/// Stepping is independent per environment, so the result is the same whether the batch runs
+/// sequentially or on rayon's pool ([`EnvBatch::parallel`]).
+#[derive(Debug, Clone)]
+pub struct EnvBatch {
+    envs: Vec<GoalEnv>,
+    rngs: Vec<ChaCha8Rng>,
+    obs: Vec<Vec<f64>>,
+    returns: Vec<f64>,
+    chain_prob: f64,
+    /// Step the environments on rayon's pool (worth it for the car, not for the point).
+    pub parallel: bool,
+}
+
+impl EnvBatch {
+    /// `n` environments of `kind`; environment `i` draws from stream `i` of a ChaCha8 seeded
+    /// with `seed`.
+    pub fn new(kind: RobotKind, settings: EnvSettings, n: usize, seed: u64) -> EnvBatch {
+        let mut envs: Vec<GoalEnv> = (0..n).map(|_| GoalEnv::new(kind, settings)).collect();
+        let mut rngs: Vec<ChaCha8Rng> = (0..n)
+            .map(|i| {
+                let mut r = ChaCha8Rng::seed_from_u64(seed);
+                r.set_stream(i as u64 + 1);
+                r
+            })
+            .collect();
+        let obs = envs.iter_mut().zip(&mut rngs).map(|(e, r)| e.reset(r)).collect();
+        EnvBatch {
+            envs,
+            rngs,
+            obs,
+            returns: vec![0.0; n],
+            chain_prob: settings.goals.chain_prob,
+            parallel: kind == RobotKind::Car,
+        }
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether the batch is empty.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The current observation of every environment.
+    pub fn observations(&self) -> &[Vec<f64>] {
+        &self.obs
+    }
+
+    /// The environments.
+    pub fn envs(&self) -> &[GoalEnv] {
+        &self.envs
+    }
+
+    /// Steps environment `i` with `actions[i]`; ended episodes restart (at rest, or with
+    /// probability `chain_prob` after an arrival, from the moving robot towards a new goal).
+    ///
+    /// # Panics
+    /// If `actions.len() != self.len()`.
+    pub fn step(&mut self, actions: &[Vec<f64>]) -> Vec<BatchStep> {
+        assert_eq!(actions.len(), self.envs.len(), "one action per environment");
+        let chain = self.chain_prob;
+        let one = |(((env, rng), obs), (ret, action)): Lane<'_>| {
+            let action: Vec<f64> = action.iter().map(|a| a.clamp(-1.0, 1.0)).collect();
+            let t = env.step(&action);
+            *ret += t.reward;
+            let mut episode_return = None;
+            let next = if t.done {
+                episode_return = Some(std::mem::take(ret));
+                if t.reached && rng.random::<f64>() < chain {
+                    env.retarget(rng)
+                } else {
+                    env.reset(rng)
+                }
+            } else {
+                t.obs.clone()
+            };
+            let start = std::mem::replace(obs, next);
+            BatchStep { obs: start, action, transition: t, episode_return }
+        };
+        if self.parallel {
+            let zipped = self.envs.par_iter_mut().zip(&mut self.rngs).zip(&mut self.obs);
+            let rest = self.returns.par_iter_mut().zip(actions);
+            zipped.zip(rest).map(one).collect()
+        } else {
+            let zipped = self.envs.iter_mut().zip(&mut self.rngs).zip(&mut self.obs);
+            let rest = self.returns.iter_mut().zip(actions);
+            zipped.zip(rest).map(one).collect()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Algo;
+
+    fn settings(kind: RobotKind) -> EnvSettings {
+        EnvSettings::from_config(&TrainConfig::defaults(kind, Algo::Colearn))
+    }
+
+    #[test]
+    fn reward_is_scaled_progress_plus_bonus() {
+        let mut env = GoalEnv::new(RobotKind::Sweeping, settings(RobotKind::Sweeping));
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        env.reset(&mut rng);
+        env.set_goal([0.115, 0.0]);
+        let t = env.step(&[1.0, 0.0]);
+        assert!((t.reward - 10.0 * 0.01).abs() < 1e-9, "{t:?}");
+        assert!(!t.done);
+        let t = env.step(&[1.0, 0.0]);
+        assert!(t.reached && t.done && !t.truncated);
+        assert!((t.reward - (0.1 + 20.0)).abs() < 1e-9, "{t:?}");
+        assert!((t.obs[0] - 0.095).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sink_is_goal_zero_at_rest() {
+        let env = GoalEnv::new(RobotKind::Point, settings(RobotKind::Point));
+        let s = env.sink_obs();
+        assert_eq!(s.len(), 14);
+        assert_eq!(&s[..2], &[0.0, 0.0]);
+        assert!((s[4] - 9.81).abs() < 1e-9, "accelerometer z first: {s:?}");
+        assert_eq!(s.iter().filter(|v| **v != 0.0).count(), 1);
+    }
+
+    #[test]
+    fn batch_is_seeded_and_order_free() {
+        let kind = RobotKind::Point;
+        let run = |parallel: bool| {
+            let mut b = EnvBatch::new(kind, settings(kind), 3, 11);
+            b.parallel = parallel;
+            let mut out = Vec::new();
+            for k in 0..50 {
+                let a: Vec<Vec<f64>> = (0..3).map(|i| vec![((k + i) as f64).sin(), 0.5]).collect();
+                out.extend(b.step(&a).into_iter().map(|s| s.transition.obs));
+            }
+            out
+        };
+        assert_eq!(run(false), run(true));
+        let b1 = EnvBatch::new(kind, settings(kind), 2, 11);
+        assert_ne!(b1.observations()[0], b1.observations()[1], "streams differ per env");
+    }
+
+    #[test]
+    fn truncation_is_not_arrival() {
+        let mut s = settings(RobotKind::Sweeping);
+        s.goals.max_episode_steps = 5;
+        let mut b = EnvBatch::new(RobotKind::Sweeping, s, 1, 0);
+        let steps: Vec<BatchStep> = (0..5).flat_map(|_| b.step(&[vec![0.0, 0.0]])).collect();
+        let last = &steps[4].transition;
+        assert!(last.truncated && last.done && !last.reached);
+        assert!(steps[4].episode_return.is_some());
+        assert!(steps[..4].iter().all(|s| !s.transition.done));
+    }
+}

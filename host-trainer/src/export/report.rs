@@ -1,0 +1,127 @@
+//! The certification report: a markdown summary and a CSV of the table.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::export::Certified;
+use crate::export::error::CertifyError;
+
+/// The CSV of the table: one row per key, with its check.
+pub fn table_csv(c: &Certified) -> String {
+    let mut out = String::from(
+        "key,c,raw_radius,radius,draws,accepted_q,violations_q,accepted_f,violations_f,worst_ratio\n",
+    );
+    for (k, check) in c.checks.iter().enumerate() {
+        let t = &c.table;
+        let _ = writeln!(
+            out,
+            "{k},{},{},{},{},{},{},{},{},{:.4}",
+            t.keys[k],
+            t.raw[k],
+            t.radii[k],
+            check.draws,
+            check.accepted_q,
+            check.violations_q,
+            check.accepted_f,
+            check.violations_f,
+            check.worst_ratio
+        );
+    }
+    out
+}
+
+/// The markdown summary; `command` is the command line that produced it.
+pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
+    let t = &c.table;
+    let sum =
+        |f: fn(&crate::radius::check::KeyCheck) -> usize| c.checks.iter().map(f).sum::<usize>();
+    let cap = c.state_box.max_goal_norm();
+    let capped = t.raw.iter().filter(|&&r| r >= 0.98 * cap).count();
+    let mut md = String::new();
+    let _ = writeln!(md, "# Certification of the {robot} model\n");
+    let _ = writeln!(md, "Produced by `{command}`.\n");
+    let _ = writeln!(md, "## State box\n\n| dim | lo | hi | inv_step |\n|---|---|---|---|");
+    for (i, ((lo, hi), s)) in
+        c.state_box.lo.iter().zip(&c.state_box.hi).zip(c.state_box.inv_step()).enumerate()
+    {
+        let _ = writeln!(md, "| {i} | {lo:.4} | {hi:.4} | {s:.3} |");
+    }
+    let _ = writeln!(md, "\n## Quantization error\n");
+    let _ = writeln!(
+        md,
+        "| states | max abs V_q - V_f | mean | max action error | mean |\n|---|---|---|---|---|"
+    );
+    for (name, e) in [("uniform box", &c.box_error), ("calibration", &c.calib_error)] {
+        let _ = writeln!(
+            md,
+            "| {name} ({}) | {:.5} | {:.5} | {:.4} | {:.4} |",
+            e.samples, e.v_max, e.v_mean, e.action_max, e.action_mean
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nStored V error bound b = {:.5} (measured worst × factor); monitor-core's analytic activation-rounding bound: {:.5}.\n",
+        t.bound, c.rounding_bound
+    );
+    let _ = writeln!(md, "## Table\n");
+    let _ = writeln!(
+        md,
+        "{} keys from {:.5} to {:.5}; V_q over the box in [{:.5}, {:.5}]; {} points evaluated with V_q; built in {:.2} s.",
+        t.keys.len(),
+        t.keys[0],
+        t.keys[t.keys.len() - 1],
+        t.v_range.0,
+        t.v_range.1,
+        t.points,
+        c.table_seconds
+    );
+    let _ = writeln!(
+        md,
+        "Radii run from {:.4} to {:.4} m; {capped} keys reach the box's goal-norm cap {cap:.4} m.\n",
+        t.radii[0],
+        t.radii[t.radii.len() - 1]
+    );
+    let _ = writeln!(md, "## Independent check\n");
+    let _ = writeln!(
+        md,
+        "| draws | in L_q(C+b) | violations | in L_f(C) | violations | worst norm/radius |\n|---|---|---|---|---|---|"
+    );
+    let worst = c.checks.iter().map(|k| k.worst_ratio).fold(0.0, f32::max);
+    let _ = writeln!(
+        md,
+        "| {} | {} | {} | {} | {} | {worst:.4} |",
+        sum(|k| k.draws),
+        sum(|k| k.accepted_q),
+        sum(|k| k.violations_q),
+        sum(|k| k.accepted_f),
+        sum(|k| k.violations_f)
+    );
+    let _ = writeln!(
+        md,
+        "\nChecked in {:.2} s. Per-key numbers: the CSV beside this file.",
+        c.check_seconds
+    );
+    md
+}
+
+/// Writes `<stem>.md` and `<stem>.csv`.
+///
+/// # Errors
+/// [`CertifyError::Io`] naming the file.
+pub fn write_report(
+    c: &Certified,
+    robot: &str,
+    command: &str,
+    stem: &Path,
+) -> Result<(), CertifyError> {
+    let write = |ext: &str, text: String| {
+        let path = stem.with_extension(ext);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .map_err(|source| CertifyError::Io { path: dir.to_owned(), source })?;
+        }
+        std::fs::write(&path, text).map_err(|source| CertifyError::Io { path, source })
+    };
+    write("md", summary_markdown(c, robot, command))?;
+    write("csv", table_csv(c))
+}

@@ -1,0 +1,340 @@
+//! The training loop: environment steps, updates, CSV log, checkpoints.
+//!
+//! Each tick computes the actions of all environments, then steps the environments and runs
+//! the tick's updates at the same time on two threads (`rayon::join`). The updates sample a
+//! replay buffer that does not yet hold this tick's transitions, so the result is the same
+//! whichever thread finishes first: a run is a function of its configuration.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::{Agent, UpdateStats};
+use crate::config::TrainConfig;
+use crate::env::{EnvBatch, EnvSettings, GoalEnv};
+use crate::error::{Result, TrainError};
+use crate::evaluate::{reach_rate, stack, unstack};
+use crate::log::{LogRow, MetricLog};
+use crate::nn::Matrix;
+use crate::norm::ObsNorm;
+use crate::replay::ReplayBuffer;
+
+/// Deterministic evaluation episodes at every log row.
+pub const EVAL_EPISODES: usize = 20;
+
+/// Everything a run needs to continue where it stopped.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Trainer {
+    /// The run's settings.
+    pub config: TrainConfig,
+    /// Networks and optimisers.
+    pub agent: Agent,
+    replay: ReplayBuffer,
+    rng: ChaCha8Rng,
+    /// Environment steps done.
+    pub env_steps: usize,
+    update_debt: f64,
+    episodes: usize,
+    recent_returns: VecDeque<f64>,
+    recent_reached: VecDeque<bool>,
+    /// Wall seconds spent in earlier sessions of this run.
+    pub elapsed_before: f64,
+    sink: Vec<f32>,
+    #[serde(skip)]
+    envs: Option<EnvBatch>,
+}
+
+/// Running means between two log rows.
+#[derive(Debug, Default)]
+struct Accum {
+    n: usize,
+    actor_n: usize,
+    lyap_n: usize,
+    critic: f64,
+    q: f64,
+    actor: f64,
+    risk: f64,
+    sat: f64,
+    lq: f64,
+}
+
+impl Accum {
+    fn add(&mut self, s: &UpdateStats) {
+        self.n += 1;
+        self.critic += f64::from(s.critic_loss);
+        self.q += f64::from(s.mean_q);
+        if s.actor_loss.is_finite() {
+            self.actor_n += 1;
+            self.actor += f64::from(s.actor_loss);
+        }
+        if let Some(t) = s.tnlf {
+            self.lyap_n += 1;
+            self.risk += f64::from(t.risk.loss);
+            self.sat += f64::from(t.risk.satisfied);
+            self.lq += f64::from(t.lq_loss);
+        }
+    }
+
+    fn mean(sum: f64, n: usize) -> f64 {
+        if n == 0 { f64::NAN } else { sum / n as f64 }
+    }
+}
+
+impl Trainer {
+    /// A fresh run.
+    ///
+    /// # Errors
+    /// [`TrainError::Invalid`] if the configuration is out of range.
+    pub fn new(config: TrainConfig) -> Result<Trainer> {
+        config.validate()?;
+        let env = GoalEnv::new(config.robot, EnvSettings::from_config(&config));
+        let (od, ad) = (env.obs_dim(), env.action_dim());
+        let sink: Vec<f32> = env.sink_obs().iter().map(|&x| x as f32).collect();
+        let agent = Agent::new(&config, od, ad, &sink, ObsNorm::identity(od));
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        rng.set_stream(0xac7);
+        Ok(Trainer {
+            replay: ReplayBuffer::new(od, ad, config.buffer_size),
+            agent,
+            rng,
+            env_steps: 0,
+            update_debt: 0.0,
+            episodes: 0,
+            recent_returns: VecDeque::new(),
+            recent_reached: VecDeque::new(),
+            elapsed_before: 0.0,
+            sink,
+            envs: None,
+            config,
+        })
+    }
+
+    /// The raw sink observation.
+    pub fn sink(&self) -> &[f32] {
+        &self.sink
+    }
+
+    /// Writes a checkpoint (postcard) to `path`.
+    ///
+    /// # Errors
+    /// [`TrainError::Checkpoint`] or [`TrainError::Io`] naming the file.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let bytes = postcard::to_stdvec(self)
+            .map_err(|source| TrainError::Checkpoint { path: path.into(), source })?;
+        let tmp = path.with_extension("tmp");
+        std::fs::write(&tmp, bytes).map_err(|e| TrainError::io(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))
+    }
+
+    /// Reads a checkpoint. The episodes in flight when it was written are not in it: the
+    /// environments restart at rest, from a stream seeded by the seed and the step count.
+    ///
+    /// # Errors
+    /// [`TrainError::Io`] or [`TrainError::Checkpoint`] naming the file.
+    pub fn load(path: &Path) -> Result<Trainer> {
+        let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
+        postcard::from_bytes(&bytes)
+            .map_err(|source| TrainError::Checkpoint { path: path.into(), source })
+    }
+
+    fn envs(&mut self) -> &mut EnvBatch {
+        let c = &self.config;
+        let seed = c.seed ^ (self.env_steps as u64).rotate_left(32);
+        self.envs.get_or_insert_with(|| {
+            EnvBatch::new(c.robot, EnvSettings::from_config(c), c.num_envs, seed)
+        })
+    }
+
+    /// Trains until `config.steps` environment steps, logging to `log` and checkpointing to
+    /// `checkpoint` (if given); `progress` is called with the step count after every tick.
+    ///
+    /// # Errors
+    /// Log or checkpoint I/O.
+    pub fn run(
+        &mut self,
+        log: &mut MetricLog,
+        checkpoint: Option<&Path>,
+        progress: &mut dyn FnMut(usize, &str),
+    ) -> Result<()> {
+        let start = Instant::now();
+        let mut acc = Accum::default();
+        let (mut last_log_steps, mut last_log_time) = (self.env_steps, 0.0f64);
+        let mut updates_since = 0usize;
+        let mut next_ckpt = self.next_multiple(self.config.checkpoint_every);
+        let mut next_log = self.next_multiple(self.config.log_every);
+        if self.env_steps == 0 {
+            let row = self.log_row(&acc, 0.0, 0.0, 0.0);
+            log.write(&row)?;
+        }
+        while self.env_steps < self.config.steps {
+            let k = self.tick(&mut acc);
+            updates_since += k;
+            if self.env_steps >= next_log {
+                let now = start.elapsed().as_secs_f64();
+                let dt = (now - last_log_time).max(1e-9);
+                let sps = (self.env_steps - last_log_steps) as f64 / dt;
+                let row = self.log_row(&acc, sps, updates_since as f64 / dt, now);
+                log.write(&row)?;
+                progress(
+                    self.env_steps,
+                    &format!(
+                        "return {:.1} reach {:.2} sat {:.4}",
+                        row.eval_return, row.eval_reach, row.lyap_satisfied
+                    ),
+                );
+                (acc, last_log_steps, last_log_time, updates_since) =
+                    (Accum::default(), self.env_steps, now, 0);
+                next_log += self.config.log_every;
+            } else {
+                progress(self.env_steps, "");
+            }
+            if let (Some(path), true) =
+                (checkpoint, self.config.checkpoint_every > 0 && self.env_steps >= next_ckpt)
+            {
+                self.elapsed_before += start.elapsed().as_secs_f64();
+                self.save(path)?;
+                self.elapsed_before -= start.elapsed().as_secs_f64();
+                next_ckpt += self.config.checkpoint_every;
+            }
+        }
+        self.elapsed_before += start.elapsed().as_secs_f64();
+        if let Some(path) = checkpoint {
+            self.save(path)?;
+        }
+        Ok(())
+    }
+
+    fn next_multiple(&self, every: usize) -> usize {
+        self.env_steps.checked_div(every).map_or(usize::MAX, |k| (k + 1) * every)
+    }
+
+    /// One tick: actions, then environment steps alongside updates. Returns the updates done.
+    fn tick(&mut self, acc: &mut Accum) -> usize {
+        let obs = stack(self.envs().observations());
+        let warm = self.env_steps < self.config.start_steps;
+        let actions = if warm {
+            let ad = self.replay_action_dim();
+            let data = (0..obs.rows * ad).map(|_| self.rng.random_range(-1.0f32..1.0)).collect();
+            Matrix::from_rows(obs.rows, ad, data)
+        } else {
+            self.agent.explore(&obs, self.config.expl_noise, &mut self.rng)
+        };
+        let ready = !warm && self.replay.len() >= self.config.batch_size;
+        let mut k = 0;
+        if ready {
+            self.update_debt += obs.rows as f64 * self.config.update_ratio;
+            k = self.update_debt.floor() as usize;
+            self.update_debt -= k as f64;
+        }
+        let actions = unstack(&actions);
+        let envs = self.envs.as_mut().expect("created above");
+        let (agent, replay, rng, batch_size) =
+            (&mut self.agent, &self.replay, &mut self.rng, self.config.batch_size);
+        let (steps, stats) = rayon::join(
+            || envs.step(&actions),
+            || (0..k).map(|_| agent.update(&replay.sample(rng, batch_size))).collect::<Vec<_>>(),
+        );
+        stats.iter().for_each(|s| acc.add(s));
+        let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+        for s in &steps {
+            let t = &s.transition;
+            self.replay.push(&f(&s.obs), &f(&s.action), t.reward as f32, &f(&t.obs), t.reached);
+            if let Some(r) = s.episode_return {
+                self.episodes += 1;
+                push_recent(&mut self.recent_returns, r);
+                push_recent(&mut self.recent_reached, t.reached);
+            }
+        }
+        let before = self.env_steps;
+        self.env_steps += steps.len();
+        if before < self.config.start_steps && self.env_steps >= self.config.start_steps {
+            self.fit_norm();
+        }
+        k
+    }
+
+    fn replay_action_dim(&self) -> usize {
+        self.envs.as_ref().map_or(2, |e| e.envs()[0].action_dim())
+    }
+
+    /// Freezes the input scaling on the warm-up transitions.
+    fn fit_norm(&mut self) {
+        let n = self.replay.len();
+        let data: Vec<f32> = (0..n).flat_map(|i| self.replay.obs(i).to_vec()).collect();
+        let norm = ObsNorm::fit(&data, self.replay.obs_dim());
+        let sink = self.sink.clone();
+        self.agent.set_norm(norm, &sink);
+    }
+
+    fn log_row(&self, acc: &Accum, sps: f64, ups: f64, wall: f64) -> LogRow {
+        let c = &self.config;
+        let eval = reach_rate(
+            &self.agent.export_actor(),
+            c.robot,
+            EnvSettings::from_config(c),
+            EVAL_EPISODES,
+            c.seed ^ 0xe7a1,
+        );
+        let mean = |q: &VecDeque<f64>| {
+            if q.is_empty() { f64::NAN } else { q.iter().sum::<f64>() / q.len() as f64 }
+        };
+        let reach = if self.recent_reached.is_empty() {
+            f64::NAN
+        } else {
+            self.recent_reached.iter().filter(|&&r| r).count() as f64
+                / self.recent_reached.len() as f64
+        };
+        LogRow {
+            env_steps: self.env_steps,
+            updates: self.agent.updates,
+            episodes: self.episodes,
+            train_return: mean(&self.recent_returns),
+            train_reach: reach,
+            eval_return: eval.mean_return,
+            eval_reach: eval.reach_rate,
+            critic_loss: Accum::mean(acc.critic, acc.n),
+            mean_q: Accum::mean(acc.q, acc.n),
+            actor_loss: Accum::mean(acc.actor, acc.actor_n),
+            lyap_risk: Accum::mean(acc.risk, acc.lyap_n),
+            lyap_satisfied: Accum::mean(acc.sat, acc.lyap_n),
+            lq_loss: Accum::mean(acc.lq, acc.lyap_n),
+            alpha_on: self.agent.alpha_on && self.agent.tnlf.is_some(),
+            env_steps_per_s: sps,
+            updates_per_s: ups,
+            wall_s: self.elapsed_before + wall,
+        }
+    }
+}
+
+/// Keeps the last 50 finished episodes.
+fn push_recent<T>(q: &mut VecDeque<T>, x: T) {
+    if q.len() == 50 {
+        q.pop_front();
+    }
+    q.push_back(x);
+}
+
+/// Where a run writes: `<out>/train.csv`, `<out>/checkpoint.bin`, `<out>/config.toml`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunDir(pub PathBuf);
+
+impl RunDir {
+    /// The metric log.
+    pub fn log(&self) -> PathBuf {
+        self.0.join("train.csv")
+    }
+
+    /// The checkpoint.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.0.join("checkpoint.bin")
+    }
+
+    /// The configuration, as run.
+    pub fn config(&self) -> PathBuf {
+        self.0.join("config.toml")
+    }
+}
