@@ -3,7 +3,8 @@
 //! `[-G, G]²`, its farthest point lies at `C` for `C ≤ G` and at
 //! `√(G² + (C − G)²)` beyond.
 
-use host_trainer::nn::{Activation, Dense, Mlp};
+use host_trainer::export::robot::sweeping_exact;
+use host_trainer::nn::Mlp;
 use host_trainer::quantize::eval::{QuantEval, measure};
 use host_trainer::quantize::state_box::StateBox;
 use host_trainer::quantize::{QuantizeConfig, quantize_net};
@@ -18,23 +19,6 @@ use rand_chacha::ChaCha8Rng;
 /// The goal half-width of sim-harness's analytic model: 127 steps of 2.5 mm.
 const G: f32 = 0.3175;
 
-fn sweeping_v() -> Mlp {
-    let hidden = Dense {
-        inputs: 2,
-        outputs: 4,
-        weight: vec![1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0],
-        bias: vec![0.0; 4],
-    };
-    let sum = Dense { inputs: 4, outputs: 1, weight: vec![1.0; 4], bias: vec![0.0] };
-    Mlp { layers: vec![hidden, sum], hidden: Activation::Relu, output: Activation::Identity }
-}
-
-fn sweeping_policy() -> Mlp {
-    let gain =
-        Dense { inputs: 2, outputs: 2, weight: vec![20.0, 0.0, 0.0, 20.0], bias: vec![0.0; 2] };
-    Mlp { layers: vec![gain], hidden: Activation::Relu, output: Activation::Tanh }
-}
-
 struct Sweeping {
     v: Mlp,
     arrays: ModelArrays,
@@ -43,7 +27,7 @@ struct Sweeping {
 }
 
 fn sweeping() -> Sweeping {
-    let (v, pi) = (sweeping_v(), sweeping_policy());
+    let (v, pi) = sweeping_exact();
     let bx = StateBox::new(vec![-G, -G], vec![G, G]).expect("box");
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let calib = bx.sample_matrix(&mut rng, 10_000);

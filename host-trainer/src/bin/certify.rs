@@ -84,7 +84,10 @@ fn main() -> Result<()> {
     let calib = calib_box
         .sample_matrix(&mut ChaCha8Rng::seed_from_u64(args.seed ^ 0xCA11), CALIBRATION_STATES);
     let certified = export_bundle(&v, &policy, &sink, &calib, state_box, spec.geometry, &config)?;
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    // The program's own path says where it was built, not how to rerun it.
+    let rest: Vec<String> = std::env::args().skip(1).collect();
+    let command =
+        format!("cargo run --release -p host-trainer --bin certify -- {}", rest.join(" "));
     let stem = args
         .report
         .clone()
