@@ -41,7 +41,7 @@ pub struct LogRow {
     pub env_steps_per_s: f64,
     /// Updates per wall second since the last row.
     pub updates_per_s: f64,
-    /// Wall seconds since the run started (over resumed sessions).
+    /// Wall seconds since the run started, summed over its resumed segments.
     pub wall_s: f64,
 }
 

@@ -41,7 +41,7 @@ pub struct Trainer {
     episodes: usize,
     recent_returns: VecDeque<f64>,
     recent_reached: VecDeque<bool>,
-    /// Wall seconds spent in earlier sessions of this run.
+    /// Wall seconds spent in earlier segments of this run (before a resume).
     pub elapsed_before: f64,
     sink: Vec<f32>,
     #[serde(skip)]
