@@ -1,5 +1,5 @@
 """The radius table's batched projected gradient ascent (host-trainer
-`radius_search.rs`) in PyTorch, to compare its speed with the Rust build.
+`radius/search.rs`) in PyTorch, to compare its speed with the Rust build.
 
 Same work as one `certify` table search for the point robot: 64 keys x 1024
 starts = 65,536 rows through a [14, 64, 64, 1] ReLU V, 200 normalised steps in

@@ -1,7 +1,7 @@
 //! Build time of the radius table for a point-shaped V ([14, 64, 64, 1]):
 //! 64 keys × 1024 starts, 200 ascent steps, the extremes of V and the `V_q`
 //! evaluation of every point, on rayon's threads. The weights are random; the
-//! time depends on the shapes only. `bench/radius::search.py` times the same
+//! time depends on the shapes only. `bench/radius_search.py` times the same
 //! search in PyTorch.
 //!
 //! `cargo bench -p host-trainer --bench radius`
@@ -10,7 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use host_trainer::nn::{Activation, Mlp};
 use host_trainer::quantize::eval::QuantEval;
 use host_trainer::quantize::state_box::StateBox;
-use host_trainer::quantize::{QuantizeConfig, quantize_net};
+use host_trainer::quantize::{QuantizeConfig, quantize_model};
 use host_trainer::radius::{TableConfig, build_table};
 use model_bundle::ModelArrays;
 use monitor_core::Geometry;
@@ -26,26 +26,15 @@ fn point_model(rng: &mut ChaCha8Rng) -> (Mlp, StateBox, ModelArrays) {
     hi[4] = 12.0;
     let bx = StateBox::new(lo, hi).expect("valid box");
     let calib = bx.sample_matrix(rng, 20_000);
-    let inv_step = bx.inv_step();
-    let quantized = |mlp| {
-        quantize_net("net", mlp, &inv_step, &calib, QuantizeConfig::default()).expect("quantizes")
+    let geometry = Geometry {
+        robot_radius: 0.3,
+        hazard_radius: 0.2,
+        safety_margin: 0.0,
+        goal_tolerance: 0.3,
+        workspace_bound: 8.0,
     };
-    let mut arrays = ModelArrays {
-        lyapunov: quantized(&v),
-        policy: quantized(&pi),
-        inv_step: Vec::new(),
-        keys: Vec::new(),
-        radii: Vec::new(),
-        geometry: Geometry {
-            robot_radius: 0.3,
-            hazard_radius: 0.2,
-            safety_margin: 0.0,
-            goal_tolerance: 0.3,
-            workspace_bound: 8.0,
-        },
-        v_error_bound: 0.0,
-    };
-    arrays.set_inv_step(&inv_step);
+    let arrays = quantize_model(&v, &pi, &bx, &calib, geometry, QuantizeConfig::default())
+        .expect("quantizes");
     (v, bx, arrays)
 }
 

@@ -24,7 +24,7 @@ use crate::export::error::CertifyError;
 use crate::nn::{Matrix, Mlp};
 use crate::quantize::eval::{MAX_WIDTH, QuantError, QuantEval, measure};
 use crate::quantize::state_box::StateBox;
-use crate::quantize::{QuantizeConfig, quantize_net};
+use crate::quantize::{QuantizeConfig, quantize_model};
 use crate::radius::check::{CheckConfig, KeyCheck, check_table};
 use crate::radius::{Table, TableConfig, build_table};
 
@@ -117,18 +117,8 @@ pub fn export_bundle(
     let mut calibration = state_box.sample_matrix(&mut rng, config.calibration_box_samples);
     calibration.rows += calib.rows;
     calibration.data.extend(&calib.data);
-    let inv_step = state_box.inv_step();
-    let quantized = |net, mlp| quantize_net(net, mlp, &inv_step, &calibration, config.quantize);
-    let mut arrays = ModelArrays {
-        lyapunov: quantized("lyapunov", v)?,
-        policy: quantized("policy", policy)?,
-        inv_step: Vec::new(),
-        keys: Vec::new(),
-        radii: Vec::new(),
-        geometry,
-        v_error_bound: 0.0,
-    };
-    arrays.set_inv_step(&inv_step);
+    let mut arrays =
+        quantize_model(v, policy, &state_box, &calibration, geometry, config.quantize)?;
     let (box_error, calib_error, rounding_bound) = {
         let q = QuantEval::new(&arrays)?;
         let calib_in_box = clamp_rows(calib, &state_box);

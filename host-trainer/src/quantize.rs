@@ -18,14 +18,44 @@
 pub mod eval;
 pub mod state_box;
 
-use model_bundle::{LayerArrays, NetArrays};
+use model_bundle::{LayerArrays, ModelArrays, NetArrays};
+use monitor_core::Geometry;
 use monitor_core::qmlp::{MAX_BIAS, MAX_LAYERS};
 
 use crate::export::error::CertifyError;
 use crate::nn::{Activation, Dense, Matrix, Mlp};
+use crate::quantize::state_box::StateBox;
 
 /// Largest int8 weight magnitude.
 const Q_MAX: f64 = 127.0;
+
+/// V and the policy quantized on the input steps of `state_box`, as one
+/// model with `geometry` and no table yet (keys, radii and the V error bound
+/// come from [`crate::radius`] and [`crate::export`]).
+///
+/// # Errors
+/// The [`CertifyError`] of [`quantize_net`] for either network.
+pub fn quantize_model(
+    v: &Mlp,
+    policy: &Mlp,
+    state_box: &StateBox,
+    calib: &Matrix,
+    geometry: Geometry,
+    config: QuantizeConfig,
+) -> Result<ModelArrays, CertifyError> {
+    let inv_step = state_box.inv_step();
+    let mut arrays = ModelArrays {
+        lyapunov: quantize_net("lyapunov", v, &inv_step, calib, config)?,
+        policy: quantize_net("policy", policy, &inv_step, calib, config)?,
+        inv_step: Vec::new(),
+        keys: Vec::new(),
+        radii: Vec::new(),
+        geometry,
+        v_error_bound: 0.0,
+    };
+    arrays.set_inv_step(&inv_step);
+    Ok(arrays)
+}
 
 /// Quantization settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,7 +7,7 @@ use host_trainer::export::robot::sweeping_exact;
 use host_trainer::nn::Mlp;
 use host_trainer::quantize::eval::{QuantEval, measure};
 use host_trainer::quantize::state_box::StateBox;
-use host_trainer::quantize::{QuantizeConfig, quantize_net};
+use host_trainer::quantize::{QuantizeConfig, quantize_model};
 use host_trainer::radius::check::{CheckConfig, check_table};
 use host_trainer::radius::search::AscentConfig;
 use host_trainer::radius::{Table, TableConfig, build_table, make_keys};
@@ -31,26 +31,15 @@ fn sweeping() -> Sweeping {
     let bx = StateBox::new(vec![-G, -G], vec![G, G]).expect("box");
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let calib = bx.sample_matrix(&mut rng, 10_000);
-    let inv_step = bx.inv_step();
-    let quantized = |mlp| {
-        quantize_net("net", mlp, &inv_step, &calib, QuantizeConfig::default()).expect("quantizes")
+    let geometry = Geometry {
+        robot_radius: 0.1,
+        hazard_radius: 0.15,
+        safety_margin: 0.0,
+        goal_tolerance: 0.1,
+        workspace_bound: 4.0,
     };
-    let mut arrays = ModelArrays {
-        lyapunov: quantized(&v),
-        policy: quantized(&pi),
-        inv_step: Vec::new(),
-        keys: Vec::new(),
-        radii: Vec::new(),
-        geometry: Geometry {
-            robot_radius: 0.1,
-            hazard_radius: 0.15,
-            safety_margin: 0.0,
-            goal_tolerance: 0.1,
-            workspace_bound: 4.0,
-        },
-        v_error_bound: 0.0,
-    };
-    arrays.set_inv_step(&inv_step);
+    let arrays = quantize_model(&v, &pi, &bx, &calib, geometry, QuantizeConfig::default())
+        .expect("quantizes");
     let err = {
         let q = QuantEval::new(&arrays).expect("valid");
         measure(&q, &v, &pi, &bx.sample_matrix(&mut rng, 100_000)).expect("in box")
