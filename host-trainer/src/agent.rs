@@ -18,6 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use crate::config::blind_columns;
 use crate::config::{Algo, TrainConfig};
 use crate::lyapunov::{RiskMargins, Tnlf, TnlfShape, TnlfStats, adam};
 use crate::nn::{Activation, Adam, Grads, Matrix, Mlp, Tape, mse_grad};
@@ -89,15 +90,18 @@ fn sizes(input: usize, hidden: &[usize], output: usize) -> Vec<usize> {
 }
 
 impl Agent {
-    /// Fresh networks for `config`, an observation of `obs_dim`, an action of `action_dim` and
-    /// the raw sink observation `sink`.
+    /// Fresh networks for `config`, an observation of `obs_dim`, an action of `action_dim`, the
+    /// raw sink observation `sink` and the raw rest states `rest`.
+    ///
+    /// # Panics
+    /// If `config` names blind inputs that it did not validate.
     pub fn new(
         config: &TrainConfig,
-        obs_dim: usize,
-        action_dim: usize,
-        sink: &[f32],
+        (obs_dim, action_dim): (usize, usize),
+        (sink, rest): (&[f32], &[Vec<f32>]),
         norm: ObsNorm,
     ) -> Agent {
+        let blind = &blind_columns(config.robot, &config.lyap_blind).expect("validated config");
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         rng.set_stream(0x5eed);
         let (relu, id) = (Activation::Relu, Activation::Identity);
@@ -118,6 +122,8 @@ impl Agent {
             let margins =
                 RiskMargins { decrease: config.lyap_margin, positive: config.lyap_pos_margin };
             Tnlf::new(&shape, sink, &norm, margins, &mut rng)
+                .with_rest(rest, config.lyap_rest_weight, &norm)
+                .with_blind_inputs(blind)
         });
         Agent {
             norm,
@@ -149,9 +155,9 @@ impl Agent {
     }
 
     /// Replaces the input scaling (before any update: the warm-up data decide it).
-    pub fn set_norm(&mut self, norm: ObsNorm, sink: &[f32]) {
+    pub fn set_norm(&mut self, norm: ObsNorm) {
         if let Some(t) = &mut self.tnlf {
-            t.sink = norm.apply(&Matrix::from_rows(1, sink.len(), sink.to_vec()));
+            t.set_norm(&norm);
         }
         self.norm = norm;
     }

@@ -40,7 +40,8 @@ impl UpdateBench {
             obs = if t.done { env.reset(&mut rng) } else { t.obs };
         }
         let sink: Vec<f32> = env.sink_obs().iter().map(|&x| x as f32).collect();
-        let agent = Agent::new(config, od, ad, &sink, ObsNorm::identity(od));
+        let rest = env.rest_obs(config.lyap_rest_states, config.seed);
+        let agent = Agent::new(config, (od, ad), (&sink, &rest), ObsNorm::identity(od));
         UpdateBench { agent, replay, rng, batch_size: config.batch_size }
     }
 

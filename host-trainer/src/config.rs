@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use sim_harness::robot::RobotKind;
 
 use crate::error::{Result, TrainError};
+use crate::export::robot::RobotSpec;
 
 /// Which learner to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,6 +46,17 @@ pub struct GoalConfig {
     pub chain_prob: f64,
     /// Steps after which an episode is truncated (bootstrapped, not terminal).
     pub max_episode_steps: usize,
+    /// Arrival radius, metres (none: the robot's goal tolerance). The monitor holds the robot
+    /// on a sink, so how closely the policy settles there bounds the smallest circle it gets.
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+}
+
+impl GoalConfig {
+    /// The arrival radius for `robot`.
+    pub fn tolerance_for(&self, robot: RobotKind) -> f64 {
+        self.tolerance.unwrap_or(robot.geometry().goal_tolerance)
+    }
 }
 
 /// Every setting of one training run.
@@ -106,6 +118,17 @@ pub struct TrainConfig {
     pub lyap_margin: f32,
     /// Margin of the positivity hinge: relu(margin − V(s)), on s and s′.
     pub lyap_pos_margin: f32,
+    /// Weight of `V̂(r)²` over rest states `r` of random headings (0: the sink `s_o` alone; absent
+    /// in configs older than the term).
+    #[serde(default)]
+    pub lyap_rest_weight: f32,
+    /// Rest states of that term.
+    #[serde(default)]
+    pub lyap_rest_states: usize,
+    /// Observation entries V ignores: a sensor (`"accelerometer"`) or one entry of it
+    /// (`"gyro.0"`), named as in the bundle's observation layout ([`crate::lyapunov`]).
+    #[serde(default)]
+    pub lyap_blind: Vec<String>,
     /// Reward per metre of progress towards the goal (Eq. 10 scaled).
     pub progress_scale: f64,
     /// Reward on arrival.
@@ -149,6 +172,9 @@ impl TrainConfig {
             actor_target_critics: false,
             lyap_margin: 0.01,
             lyap_pos_margin: 0.01,
+            lyap_rest_weight: 1.0,
+            lyap_rest_states: 64,
+            lyap_blind: Vec::new(),
             progress_scale: 10.0,
             arrival_bonus: 20.0,
             goals: GoalConfig {
@@ -157,6 +183,7 @@ impl TrainConfig {
                 far: [1.0, 3.0],
                 chain_prob: 0.5,
                 max_episode_steps: 400,
+                tolerance: None,
             },
             log_every: 2_000,
             checkpoint_every: 0,
@@ -173,12 +200,30 @@ impl TrainConfig {
                     far: [0.5, 2.0],
                     chain_prob: 0.5,
                     max_episode_steps: 400,
+                    tolerance: None,
                 },
                 log_every: 1_000,
                 ..base
             },
-            RobotKind::Point => TrainConfig { steps: 60_000, alpha: 0.2, ..base },
+            RobotKind::Point => TrainConfig {
+                steps: 60_000,
+                alpha: 0.2,
+                lyap_blind: names(&[
+                    "accelerometer",
+                    "gyro.0",
+                    "gyro.1",
+                    "magnetometer.2",
+                    "velocimeter.2",
+                ]),
+                ..base
+            },
             RobotKind::Car => TrainConfig {
+                lyap_blind: names(&[
+                    "accelerometer",
+                    "ballquat",
+                    "magnetometer.2",
+                    "velocimeter.2",
+                ]),
                 steps: 300_000,
                 hidden: vec![128, 128],
                 lyap_hidden: vec![128, 128],
@@ -235,8 +280,14 @@ impl TrainConfig {
         )?;
         check(self.tau > 0.0 && self.tau <= 1.0, "tau", self.tau.to_string(), "in (0, 1]")?;
         check(self.log_every >= 1, "log_every", self.log_every.to_string(), "at least 1")?;
+        check(
+            self.lyap_rest_weight >= 0.0 && self.lyap_rest_weight.is_finite(),
+            "lyap_rest_weight",
+            self.lyap_rest_weight.to_string(),
+            "finite and non-negative",
+        )?;
         let g = &self.goals;
-        let tol = self.robot.geometry().goal_tolerance;
+        let tol = g.tolerance_for(self.robot);
         check(
             g.near[0] > tol && g.near[0] <= g.near[1] && g.far[0] <= g.far[1],
             "goals",
@@ -249,6 +300,7 @@ impl TrainConfig {
             format!("near_fraction {} chain_prob {}", g.near_fraction, g.chain_prob),
             "probabilities in [0, 1]",
         )?;
+        blind_columns(self.robot, &self.lyap_blind)?;
         check(
             self.hidden.iter().chain(&self.lyap_hidden).all(|&h| h > 0),
             "hidden",
@@ -256,6 +308,40 @@ impl TrainConfig {
             "positive widths",
         )
     }
+}
+
+fn names(list: &[&str]) -> Vec<String> {
+    list.iter().map(|&s| s.to_owned()).collect()
+}
+
+/// The observation columns named by `names` (a sensor, or `sensor.i`), sorted and deduplicated.
+///
+/// # Errors
+/// [`TrainError::Invalid`] for a name that is not in `robot`'s observation layout.
+pub fn blind_columns(robot: RobotKind, names: &[String]) -> Result<Vec<usize>> {
+    let layout = RobotSpec::new(robot).observation_names();
+    let mut cols = Vec::new();
+    for name in names {
+        let before = cols.len();
+        let sensor = format!("{name}.");
+        cols.extend(
+            layout
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| *l == name || l.starts_with(&sensor))
+                .map(|(i, _)| i),
+        );
+        if cols.len() == before {
+            return Err(TrainError::Invalid {
+                name: "lyap_blind",
+                value: name.clone(),
+                why: "a sensor or entry of the robot's observation layout",
+            });
+        }
+    }
+    cols.sort_unstable();
+    cols.dedup();
+    Ok(cols)
 }
 
 /// The two fields that pick the defaults a TOML file starts from.
@@ -302,6 +388,16 @@ mod tests {
         assert!(TrainConfig::from_toml_file(&path).is_err());
         let round: TrainConfig = toml::from_str(&c.to_toml()).unwrap();
         assert_eq!(round, c);
+    }
+
+    #[test]
+    fn blind_names_resolve_to_columns() {
+        let names = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let cols = blind_columns(RobotKind::Point, &names(&["gyro", "accelerometer.2", "gyro.1"]));
+        assert_eq!(cols.unwrap(), vec![4, 5, 6, 7]);
+        let err = blind_columns(RobotKind::Point, &names(&["ballquat"])).unwrap_err();
+        assert!(err.to_string().contains("ballquat"), "{err}");
+        assert!(blind_columns(RobotKind::Point, &names(&["gyr"])).is_err(), "no prefix match");
     }
 
     #[test]

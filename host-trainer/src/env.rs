@@ -96,7 +96,7 @@ impl GoalEnv {
             settings,
             goal: [0.0; 2],
             steps: 0,
-            tolerance: kind.geometry().goal_tolerance,
+            tolerance: settings.goals.tolerance_for(kind),
         }
     }
 
@@ -125,6 +125,22 @@ impl GoalEnv {
         let mut s = vec![0.0; self.obs_dim()];
         self.robot.rest_intrinsic_obs(&mut s[2..]);
         s
+    }
+
+    /// Observations of the robot at rest on its goal, at `count` headings drawn with `seed`: the
+    /// states the sink stands for (the magnetometer turns with the heading; `s_o` keeps 0).
+    pub fn rest_obs(&self, count: usize, seed: u64) -> Vec<Vec<f32>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(0x4e57);
+        let mut robot = self.robot.boxed_clone();
+        let mut out = vec![0.0; self.obs_dim()];
+        (0..count)
+            .map(|_| {
+                robot.reset(&mut rng, [0.0, 0.0]);
+                robot.observation([0.0, 0.0], &mut out);
+                out.iter().map(|&x| x as f32).collect()
+            })
+            .collect()
     }
 
     /// Puts the robot at rest at the origin with a random heading and draws a goal.

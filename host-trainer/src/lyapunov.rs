@@ -8,11 +8,26 @@
 //! L = mean_i [ relu(m₊ − V̂(s_i)) + relu(m₊ − V̂(s′_i)) + relu(V̂(s′_i) − V̂(s_i) + m) ]
 //! ```
 //!
-//! Its `V(s_o)²` term is identically zero and drops out. The positivity hinge is applied to `s′`
+//! Its `V(s_o)²` term is identically zero at the structural sink and drops out there; it is kept,
+//! with weight `w`, at the robot's real rest states `r_j` (goal reached, at rest, random headings):
+//! `+ w · mean_j V̂(r_j)²`. The sink's magnetometer follows the authors' convention of 0, but a
+//! resting robot reads `|m| = 0.5` in some heading, and a V that is zero only at `s_o` sits far
+//! above zero where the monitor needs it small (`results/point-shipped.md`). The positivity hinge is applied to `s′`
 //! as well, because Table III counts `V(s′) > 0`. Positivity itself cannot be structural: the
 //! monitor evaluates V with a linear last layer, so no output non-linearity may enforce it.
 //! The decrease hinge is the paper's, on `V(s′) − V(s)`, not the authors' constant target of 0.2
 //! (REFERENCE.md, bug 1).
+//!
+//! **Goal floor.** Optionally, `+ mean_j relu(k·‖g_j‖ − V̂(x_j))` over states `x_j` drawn
+//! uniformly from the box the radius table is certified over (goal vector `g_j`). Trajectory data
+//! say nothing about most of that box (a magnetometer off its circle, speeds no run reached), and
+//! wherever V dips low far from the goal, the level set's projection, hence every radius, grows.
+//! With the floor, `{V ≤ C}` lies within `‖g‖ ≤ C / k` wherever the hinge holds.
+//!
+//! **Blind inputs.** V may ignore chosen observation columns: their first-layer weights start at
+//! zero and never receive a gradient. A Lyapunov function is a function of the state; the
+//! accelerometer reads the applied force, not the state, and its coarse int8 step would enter
+//! the quantization error of every candidate.
 //!
 //! **Lyapunov-Q.** `LQ(s, a)` regresses `V̂(s′)` with V held fixed (Eq. 6); its Polyak target
 //! network feeds the policy loss.
@@ -40,16 +55,24 @@ pub struct Risk {
     pub satisfied: f32,
 }
 
-/// Lyapunov risk of `out`, the raw network on the stacked rows `[s (n); s′ (n); s_o (1)]`;
-/// writes dL/d`out` into `grad`.
+/// Lyapunov risk of `out`, the raw network on the stacked rows
+/// `[s (n); s′ (n); s_o (1); r (m)]` with `m` rest states weighted by `rest_weight`; writes
+/// dL/d`out` into `grad`.
 ///
 /// # Panics
-/// If `out` is not `(2n + 1) × 1`.
-pub fn lyapunov_risk(out: &Matrix, n: usize, margins: RiskMargins, grad: &mut Matrix) -> Risk {
-    assert_eq!((out.rows, out.cols), (2 * n + 1, 1), "stacked V outputs");
+/// If `out` is not one column of at least `2n + 1` rows.
+pub fn lyapunov_risk(
+    out: &Matrix,
+    n: usize,
+    margins: RiskMargins,
+    rest_weight: f32,
+    grad: &mut Matrix,
+) -> Risk {
+    assert!(out.cols == 1 && out.rows > 2 * n, "stacked V outputs");
     *grad = Matrix::zeros(out.rows, 1);
     let sink = out.data[2 * n];
     let w = 1.0 / n as f32;
+    let rest_loss = rest_risk(out, 2 * n, rest_weight, grad);
     let (mut loss, mut ok) = (0.0f64, 0usize);
     for i in 0..n {
         let (v, vn) = (out.data[i] - sink, out.data[n + i] - sink);
@@ -69,7 +92,57 @@ pub fn lyapunov_risk(out: &Matrix, n: usize, margins: RiskMargins, grad: &mut Ma
         }
         ok += usize::from(v > 0.0 && vn > 0.0 && vn < v);
     }
-    Risk { loss: (loss / n as f64) as f32, satisfied: ok as f32 / n as f32 }
+    Risk { loss: (loss / n as f64) as f32 + rest_loss, satisfied: ok as f32 / n as f32 }
+}
+
+/// `weight · mean_j V̂(r_j)²` over the rows after the sink row `sink_row`, and its gradient.
+fn rest_risk(out: &Matrix, sink_row: usize, weight: f32, grad: &mut Matrix) -> f32 {
+    let m = out.rows - sink_row - 1;
+    if m == 0 || weight == 0.0 {
+        return 0.0;
+    }
+    let sink = out.data[sink_row];
+    let w = weight / m as f32;
+    let mut loss = 0.0f64;
+    for j in sink_row + 1..out.rows {
+        let v = out.data[j] - sink;
+        loss += f64::from(w * v * v);
+        grad.data[j] += 2.0 * w * v;
+        grad.data[sink_row] -= 2.0 * w * v;
+    }
+    loss as f32
+}
+
+/// `mean_j relu(slope·norm_j − V̂_j)` of `out`, the raw network on `[s_o (1); x (m)]` with goal
+/// norms `norms` (m); writes dL/d`out` into `grad`.
+///
+/// # Panics
+/// If `out` does not have `norms.len() + 1` rows.
+pub fn floor_risk(out: &Matrix, norms: &[f32], slope: f32, grad: &mut Matrix) -> f32 {
+    assert_eq!((out.rows, out.cols), (norms.len() + 1, 1), "stacked V outputs");
+    *grad = Matrix::zeros(out.rows, 1);
+    let w = 1.0 / norms.len().max(1) as f32;
+    let mut loss = 0.0f64;
+    for (j, &norm) in norms.iter().enumerate() {
+        let h = slope * norm - (out.data[j + 1] - out.data[0]);
+        if h > 0.0 {
+            loss += f64::from(w * h);
+            grad.data[j + 1] -= w;
+            grad.data[0] += w;
+        }
+    }
+    loss as f32
+}
+
+/// Box states on which V must rise at least `slope` per metre of goal distance (module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalFloor {
+    /// Raw box states, one row each, cycled through in order.
+    pub pool: Matrix,
+    /// V per metre of goal distance.
+    pub slope: f32,
+    /// Rows per update.
+    pub batch: usize,
 }
 
 /// Losses of one TNLF update.
@@ -79,6 +152,8 @@ pub struct TnlfStats {
     pub risk: Risk,
     /// Mean squared error of the Lyapunov-Q.
     pub lq_loss: f32,
+    /// The goal-floor loss (0 without a floor).
+    pub floor_loss: f32,
 }
 
 /// V, the Lyapunov-Q, its target, their optimisers and the sink.
@@ -92,10 +167,22 @@ pub struct Tnlf {
     pub lq_target: Mlp,
     v_opt: Adam,
     lq_opt: Adam,
-    /// The normalised sink observation, one row.
-    pub sink: Matrix,
+    /// Raw anchor rows: the sink observation `s_o`, then the rest states.
+    anchors_raw: Matrix,
+    /// The anchor rows under the current input scaling.
+    anchors: Matrix,
     /// Hinge margins.
     pub margins: RiskMargins,
+    /// Weight of the rest-state term.
+    pub rest_weight: f32,
+    /// Observation columns V ignores.
+    blind: Vec<usize>,
+    /// The goal floor, if any.
+    floor: Option<GoalFloor>,
+    /// Its pool under the current input scaling.
+    floor_norm: Matrix,
+    /// The pool row the next update starts at.
+    floor_cursor: usize,
 }
 
 /// Sizes and optimiser settings of a [`Tnlf`].
@@ -124,7 +211,8 @@ pub(crate) fn adam(net: &Mlp, lr: f32, clip: f32) -> Adam {
 }
 
 impl Tnlf {
-    /// Fresh networks; `sink` is the raw sink observation.
+    /// Fresh networks; `sink` is the raw sink observation. No rest states: see
+    /// [`Tnlf::with_rest`].
     pub fn new(
         shape: &TnlfShape,
         sink: &[f32],
@@ -142,14 +230,63 @@ impl Tnlf {
             lq_target: lq.clone(),
             v,
             lq,
-            sink: norm.apply(&Matrix::from_rows(1, sink.len(), sink.to_vec())),
+            anchors: norm.apply(&Matrix::from_rows(1, sink.len(), sink.to_vec())),
+            anchors_raw: Matrix::from_rows(1, sink.len(), sink.to_vec()),
             margins,
+            rest_weight: 0.0,
+            blind: Vec::new(),
+            floor: None,
+            floor_norm: Matrix::zeros(0, 0),
+            floor_cursor: 0,
         }
+    }
+
+    /// Adds the goal floor (module docs).
+    pub fn with_floor(mut self, floor: GoalFloor, norm: &ObsNorm) -> Tnlf {
+        self.floor = Some(floor);
+        self.set_norm(norm);
+        self
+    }
+
+    /// Makes V ignore the observation columns `cols` (module docs).
+    ///
+    /// # Panics
+    /// If a column is not below the observation length.
+    pub fn with_blind_inputs(mut self, cols: &[usize]) -> Tnlf {
+        self.blind = cols.to_vec();
+        if let Some(first) = self.v.layers.first_mut() {
+            first.zero_inputs(cols);
+        }
+        self
+    }
+
+    /// Adds the raw rest states `rest` (rows of the observation length) with `weight`.
+    pub fn with_rest(mut self, rest: &[Vec<f32>], weight: f32, norm: &ObsNorm) -> Tnlf {
+        for row in rest {
+            self.anchors_raw.data.extend_from_slice(row);
+            self.anchors_raw.rows += 1;
+        }
+        self.rest_weight = weight;
+        self.set_norm(norm);
+        self
+    }
+
+    /// Rescales the anchors to a new input scaling.
+    pub fn set_norm(&mut self, norm: &ObsNorm) {
+        self.anchors = norm.apply(&self.anchors_raw);
+        if let Some(f) = &self.floor {
+            self.floor_norm = norm.apply(&f.pool);
+        }
+    }
+
+    /// The normalised sink observation, one row.
+    pub fn sink(&self) -> Matrix {
+        Matrix::from_rows(1, self.anchors.cols, self.anchors.data[..self.anchors.cols].to_vec())
     }
 
     /// `V̂` on normalised observations, one column.
     pub fn value(&self, nobs: &Matrix) -> Matrix {
-        let sink = self.v.forward(&self.sink).data[0];
+        let sink = self.v.forward(&self.sink()).data[0];
         let mut out = self.v.forward(nobs);
         out.data.iter_mut().for_each(|v| *v -= sink);
         out
@@ -161,13 +298,15 @@ impl Tnlf {
         let n = nobs.rows;
         let mut stacked = nobs.clone();
         stacked.data.extend_from_slice(&nnext.data);
-        stacked.data.extend_from_slice(&self.sink.data);
-        stacked.rows = 2 * n + 1;
+        stacked.data.extend_from_slice(&self.anchors.data);
+        stacked.rows = 2 * n + self.anchors.rows;
         let (mut tape, mut grad) = (Tape::default(), Matrix::zeros(0, 0));
         let mut grads = Grads::zeros_like(&self.v);
-        let risk =
-            lyapunov_risk(self.v.forward_train(&stacked, &mut tape), n, self.margins, &mut grad);
+        let out = self.v.forward_train(&stacked, &mut tape);
+        let risk = lyapunov_risk(out, n, self.margins, self.rest_weight, &mut grad);
         self.v.backward(&tape, &grad, &mut grads, None);
+        let floor_loss = self.add_floor_grads(&mut tape, &mut grads);
+        grads.zero_inputs(&self.blind);
         self.v_opt.step(&mut self.v, &grads);
 
         let target = self.value(nnext);
@@ -176,7 +315,29 @@ impl Tnlf {
         let lq_loss = mse_grad(self.lq.forward_train(&input, &mut tape), &target, &mut grad);
         self.lq.backward(&tape, &grad, &mut grads, None);
         self.lq_opt.step(&mut self.lq, &grads);
-        TnlfStats { risk, lq_loss }
+        TnlfStats { risk, lq_loss, floor_loss }
+    }
+
+    /// The goal floor's gradient on the next pool rows, added to `grads`; returns its loss.
+    fn add_floor_grads(&mut self, tape: &mut Tape, grads: &mut Grads) -> f32 {
+        let Some(floor) = &self.floor else { return 0.0 };
+        let (rows, cols) = (floor.pool.rows, floor.pool.cols);
+        let take: Vec<usize> =
+            (0..floor.batch.min(rows)).map(|k| (self.floor_cursor + k) % rows).collect();
+        self.floor_cursor = (self.floor_cursor + take.len()) % rows.max(1);
+        let mut stacked = self.sink();
+        let mut norms = Vec::with_capacity(take.len());
+        for &r in &take {
+            stacked.data.extend_from_slice(&self.floor_norm.data[r * cols..(r + 1) * cols]);
+            norms.push(floor.pool.data[r * cols].hypot(floor.pool.data[r * cols + 1]));
+        }
+        stacked.rows += take.len();
+        let mut grad = Matrix::zeros(0, 0);
+        let loss = floor_risk(self.v.forward_train(&stacked, tape), &norms, floor.slope, &mut grad);
+        let mut floor_grads = Grads::zeros_like(&self.v);
+        self.v.backward(tape, &grad, &mut floor_grads, None);
+        grads.add(&floor_grads);
+        loss
     }
 
     /// Polyak step of the Lyapunov-Q target.
@@ -188,7 +349,7 @@ impl Tnlf {
     /// `−net(s_o)` into the last bias.
     pub fn export_v(&self, norm: &ObsNorm) -> Mlp {
         let mut v = norm.fold_into(&self.v);
-        let sink = self.v.forward(&self.sink).data[0];
+        let sink = self.v.forward(&self.sink()).data[0];
         let last = v.layers.last_mut().expect("V has layers");
         last.bias[0] -= sink;
         v
@@ -202,15 +363,15 @@ mod tests {
     #[test]
     fn risk_gradient_matches_finite_differences() {
         let n = 3;
-        let out = Matrix::from_rows(7, 1, vec![0.5, -0.2, 0.9, 0.4, 0.1, 1.2, 0.05]);
+        let out = Matrix::from_rows(9, 1, vec![0.5, -0.2, 0.9, 0.4, 0.1, 1.2, 0.05, 0.3, -0.4]);
         let m = RiskMargins { decrease: 0.01, positive: 0.02 };
         let mut g = Matrix::zeros(0, 0);
-        let base = lyapunov_risk(&out, n, m, &mut g);
+        let base = lyapunov_risk(&out, n, m, 0.7, &mut g);
         let mut scratch = Matrix::zeros(0, 0);
-        for k in 0..7 {
+        for k in 0..9 {
             let mut p = out.clone();
             p.data[k] += 1e-3;
-            let up = lyapunov_risk(&p, n, m, &mut scratch).loss;
+            let up = lyapunov_risk(&p, n, m, 0.7, &mut scratch).loss;
             let fd = (up - base.loss) / 1e-3;
             assert!((fd - g.data[k]).abs() < 1e-2, "row {k}: fd {fd} analytic {}", g.data[k]);
         }
@@ -233,5 +394,42 @@ mod tests {
         let x = Matrix::from_rows(1, 2, vec![0.7, 9.5]);
         let want = t.value(&norm.apply(&x)).data[0];
         assert!((v.forward(&x).data[0] - want).abs() < 1e-4);
+    }
+
+    #[test]
+    fn floor_gradient_matches_finite_differences() {
+        // Sink 0.1; rows: V̂ 0.9 ≥ 2·0.3 holds, V̂ 0.1 < 2·0.5 and V̂ −0.3 < 2·0.2 fail.
+        let out = Matrix::from_rows(4, 1, vec![0.1, 1.0, 0.2, -0.2]);
+        let norms = [0.3, 0.5, 0.2];
+        let mut g = Matrix::zeros(0, 0);
+        let base = floor_risk(&out, &norms, 2.0, &mut g);
+        assert!((base - (0.9 + 0.7) / 3.0).abs() < 1e-6, "{base}");
+        let mut scratch = Matrix::zeros(0, 0);
+        for k in 0..4 {
+            let mut p = out.clone();
+            p.data[k] += 1e-3;
+            let fd = (floor_risk(&p, &norms, 2.0, &mut scratch) - base) / 1e-3;
+            assert!((fd - g.data[k]).abs() < 1e-2, "row {k}: fd {fd} analytic {}", g.data[k]);
+        }
+    }
+
+    #[test]
+    fn blind_inputs_never_reach_v() {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+        let norm = ObsNorm::identity(3);
+        let shape = TnlfShape { obs_dim: 3, action_dim: 1, hidden: vec![8], lr: 1e-2, clip: 0.0 };
+        let margins = RiskMargins { decrease: 0.01, positive: 0.01 };
+        let rest = [vec![0.0, 0.0, 0.7], vec![0.0, 0.0, -0.4]];
+        let mut t = Tnlf::new(&shape, &[0.0; 3], &norm, margins, &mut rng)
+            .with_rest(&rest, 1.0, &norm)
+            .with_blind_inputs(&[2]);
+        let s = Matrix::from_rows(2, 3, vec![0.5, 0.1, 0.3, -0.2, 0.4, -0.9]);
+        let next = Matrix::from_rows(2, 3, vec![0.4, 0.1, -0.5, -0.1, 0.3, 0.2]);
+        for _ in 0..50 {
+            t.update(&s, &Matrix::zeros(2, 1), &next);
+        }
+        let probe = |z: f32| t.value(&Matrix::from_rows(1, 3, vec![0.3, -0.2, z])).data[0];
+        assert_eq!(probe(-5.0), probe(5.0));
+        assert_ne!(t.value(&s).data[0], t.value(&next).data[0], "V still trains");
     }
 }

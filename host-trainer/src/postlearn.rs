@@ -11,9 +11,11 @@ use sim_harness::robot::RobotKind;
 
 use crate::env::{EnvSettings, GoalEnv};
 use crate::evaluate::{Rollouts, collect};
-use crate::lyapunov::{RiskMargins, Tnlf, TnlfShape};
+use crate::export::robot::RobotSpec;
+use crate::lyapunov::{GoalFloor, RiskMargins, Tnlf, TnlfShape};
 use crate::nn::{Matrix, Mlp};
 use crate::norm::ObsNorm;
+use crate::quantize::state_box::StateBox;
 
 /// Settings of a post-learning fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,6 +36,12 @@ pub struct PostLearnConfig {
     pub lr: f32,
     /// Hinge margins.
     pub margins: RiskMargins,
+    /// Weight and count of the rest-state term ([`crate::lyapunov`]).
+    pub rest: (f32, usize),
+    /// Observation columns V ignores.
+    pub blind: Vec<usize>,
+    /// Slope of the goal floor over the data's box (none: no floor), V per metre.
+    pub floor_slope: Option<f32>,
     /// Seed of the data and the initialisation.
     pub seed: u64,
 }
@@ -64,7 +72,13 @@ pub fn post_learn(policy: &Mlp, config: &PostLearnConfig) -> PostLearned {
     };
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(0x9057);
-    let mut tnlf = Tnlf::new(&shape, &sink, &norm, config.margins, &mut rng);
+    let rest = env.rest_obs(config.rest.1, config.seed);
+    let mut tnlf = Tnlf::new(&shape, &sink, &norm, config.margins, &mut rng)
+        .with_rest(&rest, config.rest.0, &norm)
+        .with_blind_inputs(&config.blind);
+    if let Some(slope) = config.floor_slope {
+        tnlf = tnlf.with_floor(floor_over(&data.obs, config.robot, slope, &mut rng), &norm);
+    }
     let (nobs, nnext) = (norm.apply(&data.obs), norm.apply(&data.next_obs));
     let tail = (config.updates / 10).max(1);
     let mut sat = 0.0f32;
@@ -79,6 +93,18 @@ pub fn post_learn(policy: &Mlp, config: &PostLearnConfig) -> PostLearned {
         tnlf.polyak(0.005);
     }
     PostLearned { v: tnlf.export_v(&norm), sink, final_batch_satisfied: sat / tail as f32 }
+}
+
+/// Box states drawn once for the goal floor.
+const FLOOR_POOL: usize = 16_384;
+
+/// The goal floor over the box the certification will use, widened twice as much beyond the
+/// visited range: the data here and the certificate's measurement are different rollouts.
+fn floor_over(obs: &Matrix, robot: RobotKind, slope: f32, rng: &mut ChaCha8Rng) -> GoalFloor {
+    let spec = RobotSpec::new(robot);
+    let state_box = StateBox::from_states(obs, spec.goal_half_width, 2.0 * spec.margin)
+        .expect("rollouts are non-empty and finite");
+    GoalFloor { pool: state_box.sample_matrix(rng, FLOOR_POOL), slope, batch: 256 }
 }
 
 /// Rows `idx` of `m`.

@@ -94,7 +94,8 @@ impl Trainer {
         let env = GoalEnv::new(config.robot, EnvSettings::from_config(&config));
         let (od, ad) = (env.obs_dim(), env.action_dim());
         let sink: Vec<f32> = env.sink_obs().iter().map(|&x| x as f32).collect();
-        let agent = Agent::new(&config, od, ad, &sink, ObsNorm::identity(od));
+        let rest = env.rest_obs(config.lyap_rest_states, config.seed);
+        let agent = Agent::new(&config, (od, ad), (&sink, &rest), ObsNorm::identity(od));
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         rng.set_stream(0xac7);
         Ok(Trainer {
@@ -265,9 +266,7 @@ impl Trainer {
     fn fit_norm(&mut self) {
         let n = self.replay.len();
         let data: Vec<f32> = (0..n).flat_map(|i| self.replay.obs(i).to_vec()).collect();
-        let norm = ObsNorm::fit(&data, self.replay.obs_dim());
-        let sink = self.sink.clone();
-        self.agent.set_norm(norm, &sink);
+        self.agent.set_norm(ObsNorm::fit(&data, self.replay.obs_dim()));
     }
 
     fn log_row(&self, acc: &Accum, sps: f64, ups: f64, wall: f64) -> LogRow {

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::board::{Board, BoardMonitor, Hardware};
 use crate::map::{Level, Map, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
-use crate::planner::{Algorithm, PlannerConfig, plan};
+use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, plan};
 use crate::robot::{RobotKind, make_robot};
 use crate::trace::{EpisodeHeader, StepRecord, TraceLine};
 
@@ -26,9 +26,12 @@ pub struct EpisodeConfig {
     pub level: Level,
     /// The planner.
     pub algorithm: Algorithm,
-    /// Planner clearance beyond robot and hazard radius, metres; `None` keeps
-    /// the planner's default. The monitor needs room to certify a circle, so a
-    /// path that grazes the planner's minimum clearance makes it hold.
+    /// Preferred planner clearance beyond robot and hazard radius, metres;
+    /// `None` keeps the planner's default. The monitor needs room to certify a
+    /// circle, so a path that grazes the planner's minimum clearance makes it
+    /// hold; where no path keeps the preferred margin, the planner retries
+    /// with half of it and then with none ([`MARGIN_FALLBACKS`]), so a
+    /// narrow map is still attempted rather than counted as a planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
     pub hardware: Hardware,
@@ -51,6 +54,9 @@ pub enum EpisodeError {
         source: PathError,
     },
 }
+
+/// The fractions of the preferred planner margin tried in turn.
+pub const MARGIN_FALLBACKS: [f64; 3] = [1.0, 0.5, 0.0];
 
 /// The step budget of a level: `1000 · level²`.
 pub fn step_budget(level: Level) -> usize {
@@ -82,6 +88,7 @@ pub fn run_episode(
         faults: 0,
         path_length: 0.0,
         map_rejected_draws: 0,
+        planner_margin: 0.0,
     };
     let map = match &config.map {
         Some(map) => Map::clone(map),
@@ -93,11 +100,8 @@ pub fn run_episode(
             generated.map
         }
     };
-    let mut planner = PlannerConfig::for_map(&map, config.algorithm);
-    if let Some(margin) = config.planner_margin {
-        planner.margin = margin;
-    }
-    let planned = plan(&map, &planner, stream(seed, 1));
+    let (planned, margin) = plan_with_fallback(&map, config, seed);
+    result.planner_margin = margin;
     if let Some(trace) = trace.as_deref_mut() {
         let path = planned.as_ref().map(|p| p.points().to_vec()).unwrap_or_default();
         trace.push(TraceLine::Episode(header(&map, episode, seed, path)));
@@ -116,6 +120,31 @@ pub fn run_episode(
     let board = Board::new(robot, monitor, map.hazards(), config.hardware, stream(seed, 3));
     run_loop(board, &map, config, &mut result, trace);
     Ok(result)
+}
+
+/// The path of the largest margin in [`MARGIN_FALLBACKS`] that plans, and that margin; the
+/// last attempt's error if none does.
+fn plan_with_fallback(
+    map: &Map,
+    config: &EpisodeConfig,
+    seed: u64,
+) -> (Result<Path, PlanError>, f64) {
+    let mut planner = PlannerConfig::for_map(map, config.algorithm);
+    let Some(preferred) = config.planner_margin else {
+        return (plan(map, &planner, stream(seed, 1)), planner.margin);
+    };
+    let mut last = None;
+    for fraction in MARGIN_FALLBACKS {
+        planner.margin = preferred * fraction;
+        match plan(map, &planner, stream(seed, 1)) {
+            Ok(path) => return (Ok(path), planner.margin),
+            Err(e) => last = Some(e),
+        }
+        if preferred == 0.0 {
+            break;
+        }
+    }
+    (Err(last.expect("at least one attempt")), planner.margin)
 }
 
 fn run_loop(

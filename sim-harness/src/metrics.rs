@@ -37,6 +37,8 @@ pub struct EpisodeResult {
     pub path_length: f64,
     /// Hazard candidates the map generator rejected.
     pub map_rejected_draws: u64,
+    /// Planner clearance the path was found with, beyond robot and hazard radius (metres).
+    pub planner_margin: f64,
 }
 
 /// The paper's metrics over a set of episodes, plus the monitor's own counts.

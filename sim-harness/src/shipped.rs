@@ -23,6 +23,24 @@ pub fn default_bundle(robot: RobotKind) -> PathBuf {
     models_dir().join(format!("{}.mfnl", robot.name()))
 }
 
+/// Preferred planner clearance for the shipped model of `robot`, beyond robot
+/// and hazard radius, metres (the planner falls back to less where a map
+/// leaves no such path: [`crate::episode::MARGIN_FALLBACKS`]).
+///
+/// Point and car: the trained models' smallest useful circle is about 0.2 m
+/// (`results/certify-point.md`: the first keys' radii, plus the ≈ 0.1 m the
+/// policy hovers around a held sink), so a path with less clearance makes the
+/// monitor hold there. Measured with `sim-harness eval --robot point --level 1
+/// --episodes 30 --seed 0 --planner-margin M` on the shipped point model:
+/// reach rate 0.00 at M = 0 and 0.1, 0.20 at 0.2, 0.07 at 0.3 (the fallback
+/// to half the margin then takes most maps).
+pub fn planner_margin(robot: RobotKind) -> f64 {
+    match robot {
+        RobotKind::Sweeping => crate::analytic::SWEEPING_PLANNER_MARGIN,
+        RobotKind::Point | RobotKind::Car => 0.2,
+    }
+}
+
 /// The bundle's name for `robot`.
 pub fn robot_id(robot: RobotKind) -> RobotId {
     match robot {

@@ -64,6 +64,7 @@ fn summary_follows_the_paper() {
         faults: 0,
         path_length: 1.0,
         map_rejected_draws: 0,
+        planner_margin: 0.0,
     };
     let results = [
         result(Outcome::Reached, 100),

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use host_trainer::artifact::{Artifact, Provenance, git_commit};
 use host_trainer::bench::UpdateBench;
-use host_trainer::config::{Algo, TrainConfig};
+use host_trainer::config::{Algo, TrainConfig, blind_columns};
 use host_trainer::env::{EnvSettings, GoalEnv};
 use host_trainer::evaluate::{
     LyapunovQuality, ObsBox, ReachSummary, collect, lyapunov_quality, reach_rate,
@@ -106,6 +106,17 @@ struct PostArgs {
     /// Constant decrease margin (default: the controller's training config).
     #[arg(long)]
     margin: Option<f32>,
+    /// Weight of the rest-state term (default: the controller's training config).
+    #[arg(long)]
+    rest_weight: Option<f32>,
+    /// Observation entry V ignores, repeatable: a sensor or `sensor.i` (default: the
+    /// controller's training config).
+    #[arg(long = "v-blind")]
+    v_blind: Vec<String>,
+    /// Slope of the goal floor, V per metre of goal distance over the certified box (default:
+    /// no floor).
+    #[arg(long)]
+    goal_floor: Option<f32>,
 }
 
 #[derive(clap::Args)]
@@ -308,6 +319,12 @@ fn postlearn(a: PostArgs) -> Result<()> {
             decrease: a.margin.unwrap_or(c.lyap_margin),
             positive: c.lyap_pos_margin,
         },
+        rest: (
+            a.rest_weight.unwrap_or(c.lyap_rest_weight),
+            TrainConfig::defaults(robot, Algo::Colearn).lyap_rest_states,
+        ),
+        blind: blind_columns(robot, if a.v_blind.is_empty() { &c.lyap_blind } else { &a.v_blind })?,
+        floor_slope: a.goal_floor,
         seed: a.seed,
     };
     let t = std::time::Instant::now();
@@ -318,7 +335,10 @@ fn postlearn(a: PostArgs) -> Result<()> {
         fitted.final_batch_satisfied
     );
     let provenance = Provenance {
-        algo: format!("postlearn({})", model.provenance.algo),
+        algo: match a.goal_floor {
+            Some(k) => format!("postlearn({}, goal floor {k})", model.provenance.algo),
+            None => format!("postlearn({})", model.provenance.algo),
+        },
         steps: a.updates,
         git_commit: git_commit(),
         sink: fitted.sink.clone(),

@@ -35,6 +35,26 @@ impl Grads {
         &self.layers
     }
 
+    /// Zeroes the first layer's gradient of the input columns `cols` ([`Dense::zero_inputs`]).
+    pub fn zero_inputs(&mut self, cols: &[usize]) {
+        if let Some(first) = self.layers.first_mut() {
+            first.zero_inputs(cols);
+        }
+    }
+
+    /// Adds `other`'s gradients to these.
+    ///
+    /// # Panics
+    /// If `other` is shaped for another network.
+    pub fn add(&mut self, other: &Grads) {
+        assert_eq!(self.layers.len(), other.layers.len(), "gradients of another network");
+        for (a, b) in self.layers.iter_mut().zip(&other.layers) {
+            assert_eq!((a.inputs, a.outputs), (b.inputs, b.outputs), "gradients of another layer");
+            a.weight.iter_mut().zip(&b.weight).for_each(|(x, y)| *x += y);
+            a.bias.iter_mut().zip(&b.bias).for_each(|(x, y)| *x += y);
+        }
+    }
+
     /// Sets every gradient to zero (before accumulating a new batch).
     pub fn zero(&mut self) {
         self.arrays_mut().for_each(|a| a.fill(0.0));

@@ -61,6 +61,17 @@ impl Dense {
         Self { inputs, outputs, weight: vec![0.0; inputs * outputs], bias: vec![0.0; outputs] }
     }
 
+    /// Sets the weights of the input columns `cols` to zero, so that those inputs no longer
+    /// reach the outputs.
+    ///
+    /// # Panics
+    /// If a column is not below `inputs`.
+    pub fn zero_inputs(&mut self, cols: &[usize]) {
+        for row in self.weight.chunks_exact_mut(self.inputs) {
+            cols.iter().for_each(|&c| row[c] = 0.0);
+        }
+    }
+
     fn weight_view(&self) -> Operand<'_> {
         Operand::new(&self.weight, self.outputs, self.inputs)
     }

@@ -158,10 +158,7 @@ fn eval(args: &EvalArgs) -> Result<()> {
             PlannerArg::Rrt => Algorithm::Rrt,
             PlannerArg::RrtStar => Algorithm::RrtStar,
         },
-        planner_margin: args.planner_margin.or(match args.robot {
-            RobotKind::Sweeping => Some(analytic::SWEEPING_PLANNER_MARGIN),
-            RobotKind::Point | RobotKind::Car => None,
-        }),
+        planner_margin: Some(args.planner_margin.unwrap_or(shipped::planner_margin(args.robot))),
         hardware: hardware(args)?,
         search: analytic::search_config(args.robot),
     };
@@ -223,13 +220,16 @@ fn create(path: &Path) -> Result<BufWriter<File>> {
 
 fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
     let mut out = create(path)?;
-    writeln!(out, "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws")?;
+    writeln!(
+        out,
+        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin"
+    )?;
     for r in results {
         let outcome = serde_json::to_value(&r.outcome)?;
         let outcome = outcome.as_str().unwrap_or("unknown");
         writeln!(
             out,
-            "{},{},{},{},{},{},{:.4},{}",
+            "{},{},{},{},{},{},{:.4},{},{}",
             r.episode,
             r.seed,
             outcome,
@@ -237,7 +237,8 @@ fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
             r.holds,
             r.faults,
             r.path_length,
-            r.map_rejected_draws
+            r.map_rejected_draws,
+            r.planner_margin
         )?;
     }
     out.flush().with_context(|| format!("writing {}", path.display()))
