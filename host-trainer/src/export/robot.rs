@@ -35,12 +35,14 @@ pub struct RobotSpec {
 }
 
 impl RobotSpec {
-    /// The spec of `kind`; the workspace bound is the level-3 map's.
+    /// The spec of `kind`; the workspace bound covers the level-3 map.
     pub fn new(kind: RobotKind) -> Self {
         let g = kind.geometry();
         let (goal_half_width, workspace_bound) = match kind {
             RobotKind::Sweeping => (0.3175, 4.0),
-            RobotKind::Point | RobotKind::Car => (1.0, 8.0),
+            // A metre past the level-3 map's edge: nothing walls the floor in, and a robot that
+            // drifts beyond the workspace bound would fault every step from then on.
+            RobotKind::Point | RobotKind::Car => (1.0, 9.0),
         };
         let geometry = Geometry {
             robot_radius: g.robot_radius as f32,
