@@ -32,8 +32,9 @@ pub fn default_bundle(robot: RobotKind) -> PathBuf {
 /// policy hovers around a held sink), so a path with less clearance makes the
 /// monitor hold there. Measured with `sim-harness eval --robot point --level 1
 /// --episodes 30 --seed 0 --planner-margin M` on the shipped point model:
-/// reach rate 0.00 at M = 0 and 0.1, 0.20 at 0.2, 0.07 at 0.3 (the fallback
-/// to half the margin then takes most maps).
+/// reach rate 0.00 at M = 0.15, 0.20 at 0.2, 0.17 at 0.25, 0.07 at 0.3 (at
+/// level 2: 0.00, 0.40, 0.10 for the first three). A wider margin leaves
+/// fewer maps a path that keeps it, so more episodes run on the fallback.
 pub fn planner_margin(robot: RobotKind) -> f64 {
     match robot {
         RobotKind::Sweeping => crate::analytic::SWEEPING_PLANNER_MARGIN,
