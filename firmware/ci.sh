@@ -7,6 +7,8 @@
 #   - that the generated model and scenario are fresh (tests/firmware_codegen.rs),
 #   - flash/RAM against firmware/expected/size.txt (fails on >5% growth),
 #   - that no panic symbol is reachable from the step,
+#   - that nothing allocates: no `#[global_allocator]` or `extern crate alloc`
+#     in the firmware or monitor-core, no allocator symbol in the ELF,
 # and prints the instruction-count table.
 #
 #   BLESS=1 bash firmware/ci.sh        regenerate the golden files
@@ -55,6 +57,15 @@ python3 "$fw/scripts/fwtool.py" size "$elf" "$fw/expected/size.txt" ${BLESS:+--b
 step "no panic reachable from the step"
 python3 "$fw/scripts/fwtool.py" callgraph "$elf" > "$out/callgraph.txt" || { cat "$out/callgraph.txt"; exit 1; }
 grep -v "^  " "$out/callgraph.txt"
+
+step "no allocator"
+# Without a `#[global_allocator]` a no_std binary that uses `alloc` does not
+# link; the symbol scan also catches an allocator a dependency would bring.
+if grep -rnE '#\[global_allocator\]|extern crate alloc' "$fw/src" "$root/monitor-core/src"; then
+  echo "the firmware or monitor-core declares an allocator or uses the alloc crate" >&2
+  exit 1
+fi
+python3 "$fw/scripts/fwtool.py" noalloc "$elf"
 
 step "instructions per step (QEMU TCG plugin) and estimated cycles"
 python3 "$fw/scripts/fwtool.py" wcet "$elf" "$out/report.txt" "$out/stdout.txt"

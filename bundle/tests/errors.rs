@@ -5,7 +5,7 @@
 
 mod support;
 
-use model_bundle::{EncodeError, OwnedBundle};
+use model_bundle::EncodeError;
 use monitor_core::bundle::{self, BundleError, ShapeField};
 use monitor_core::{ModelError, RobotId};
 
@@ -14,10 +14,7 @@ fn golden() -> Vec<u8> {
 }
 
 fn decode(bytes: &[u8]) -> Result<(), BundleError> {
-    OwnedBundle::decode(bytes).map(drop).map_err(|e| {
-        assert_eq!(e.len, bytes.len());
-        e.source
-    })
+    support::decode(bytes).map(drop)
 }
 
 #[test]
@@ -46,24 +43,20 @@ fn bad_crc_names_both_values() {
 
 #[test]
 fn every_single_bit_flip_is_rejected() {
-    let bytes = golden();
-    for bit in 0..bytes.len() * 8 {
-        let mut flipped = bytes.clone();
-        flipped[bit / 8] ^= 1 << (bit % 8);
-        assert!(decode(&flipped).is_err(), "bit {bit} flipped and accepted");
-    }
+    support::for_each_bit_flip(&golden(), |bit, flipped| {
+        assert!(decode(flipped).is_err(), "bit {bit} flipped and accepted");
+    });
 }
 
 #[test]
 fn truncation_is_rejected_at_every_length() {
-    let bytes = golden();
-    for len in 0..bytes.len() {
-        let err = decode(&bytes[..len]).unwrap_err();
+    support::for_each_truncation(&golden(), |len, short| {
+        let err = decode(short).unwrap_err();
         match len {
             0..10 => assert_eq!(err, BundleError::TooShort { len }),
             _ => assert!(matches!(err, BundleError::BadCrc { .. }), "{len}: {err:?}"),
         }
-    }
+    });
 }
 
 #[test]

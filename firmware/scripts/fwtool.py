@@ -6,6 +6,7 @@ Subcommands (the ELF is firmware/target/thumbv7em-none-eabihf/release/mfnlc-firm
   decisions STDOUT                 the decision lines of a QEMU run (drops '# ' lines)
   size ELF GOLDEN [--bless]        text/data/bss from llvm-size; fails on >5% growth
   callgraph ELF                    no panic reachable from mfnlc_fw_step; static stack bound
+  noalloc ELF                      no allocator symbol and no code of the alloc crate in the ELF
   wcet ELF REPORT STDOUT [--table] instructions and estimated cycles per window
   profile ELF REPORT WINDOW        instructions and upper-bound cycles by function, one window
 
@@ -359,6 +360,35 @@ def cmd_callgraph(args):
     print(f"no panic symbol reachable from {ROOT}")
 
 
+# The allocator shim (`__rust_alloc`, `__rdl_alloc` of the default allocator,
+# `__rg_alloc` of a `#[global_allocator]`, the OOM handler) and any item of
+# the `alloc` crate: a binary that allocates carries at least one of them.
+ALLOC_PREFIXES = (
+    "__rust_alloc",
+    "__rust_dealloc",
+    "__rust_realloc",
+    "__rust_no_alloc_shim",
+    "__rdl_",
+    "__rg_",
+    "alloc::",
+    "<alloc::",
+)
+
+
+def cmd_noalloc(args):
+    out = subprocess.run(
+        [llvm_tool("llvm-nm"), "--demangle", "--format=just-symbols", args.elf],
+        capture_output=True, text=True, check=True,
+    ).stdout
+    names = out.split("\n")
+    found = sorted({n for n in names if n.startswith(ALLOC_PREFIXES)})
+    print(f"symbols: {sum(1 for n in names if n)}, allocator or alloc-crate symbols: {len(found) or 'none'}")
+    for name in found[:10]:
+        print(f"  {name}")
+    if found:
+        sys.exit(f"{args.elf} links an allocator")
+
+
 def parse_report(path):
     totals, hist = {}, defaultdict(dict)
     with open(path) as f:
@@ -467,6 +497,7 @@ def main():
     p = sub.add_parser("size"); p.add_argument("elf"); p.add_argument("golden")
     p.add_argument("--bless", action="store_true"); p.set_defaults(f=cmd_size)
     p = sub.add_parser("callgraph"); p.add_argument("elf"); p.set_defaults(f=cmd_callgraph)
+    p = sub.add_parser("noalloc"); p.add_argument("elf"); p.set_defaults(f=cmd_noalloc)
     p = sub.add_parser("wcet"); p.add_argument("elf"); p.add_argument("report"); p.add_argument("stdout")
     p.add_argument("--table", action="store_true"); p.set_defaults(f=cmd_wcet)
     p = sub.add_parser("profile"); p.add_argument("elf"); p.add_argument("report")

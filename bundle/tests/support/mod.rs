@@ -1,8 +1,9 @@
-//! The tiny bundle the golden file pins: both networks 2→2→1.
+//! The tiny bundle the golden file pins (both networks 2→2→1), and the
+//! corruptions every bundle is put through.
 #![allow(dead_code)]
 
 use model_bundle::{LayerArrays, ModelArrays, NetArrays, OwnedBundle, OwnedProvenance};
-use monitor_core::bundle::{self, Bundle};
+use monitor_core::bundle::{self, Bundle, BundleError};
 use monitor_core::{Geometry, RobotId};
 
 pub const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/tiny.mfnl");
@@ -57,4 +58,43 @@ pub fn reseal(bytes: &mut [u8]) {
     let n = bytes.len() - bundle::CRC_LEN;
     let crc = bundle::checksum(&bytes[..n]).to_le_bytes();
     bytes[n..].copy_from_slice(&crc);
+}
+
+/// Decodes with model-bundle, checking that a rejection names the length.
+pub fn decode(bytes: &[u8]) -> Result<OwnedBundle, BundleError> {
+    OwnedBundle::decode(bytes).map_err(|e| {
+        assert_eq!(e.len, bytes.len());
+        e.source
+    })
+}
+
+/// Calls `f(bit, file)` with every single-bit flip of `bytes`, one at a time.
+pub fn for_each_bit_flip(bytes: &[u8], mut f: impl FnMut(usize, &[u8])) {
+    let mut flipped = bytes.to_vec();
+    for bit in 0..bytes.len() * 8 {
+        let mask = 1 << (bit % 8);
+        flipped[bit / 8] ^= mask;
+        f(bit, &flipped);
+        flipped[bit / 8] ^= mask;
+    }
+}
+
+/// Calls `f(len, prefix)` with every proper prefix of `bytes`, the empty one too.
+pub fn for_each_truncation(bytes: &[u8], mut f: impl FnMut(usize, &[u8])) {
+    for len in 0..bytes.len() {
+        f(len, &bytes[..len]);
+    }
+}
+
+/// The variant of a rejection, without its payload: `BadCrc`,
+/// `Model(RadiiNotMonotone)`, `ShapeMismatch(Policy)`.
+pub fn kind(e: &BundleError) -> String {
+    fn variant(debug: String) -> String {
+        debug.split(['(', ' ', '{']).next().unwrap_or_default().to_owned()
+    }
+    match e {
+        BundleError::Model(m) => format!("Model({})", variant(format!("{m:?}"))),
+        BundleError::ShapeMismatch(field) => format!("ShapeMismatch({field:?})"),
+        other => variant(format!("{other:?}")),
+    }
 }

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 mod geometry;
+pub mod invariants;
 
 // Not every includer uses both.
 #[allow(unused_imports)]
