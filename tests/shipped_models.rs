@@ -43,7 +43,7 @@ macro_rules! shipped {
     };
 }
 
-shipped!(sweeping, point);
+shipped!(sweeping, point, car);
 
 /// The sweeping model's workspace bound: the level-3 map, [-4, 4]², with a
 /// metre to spare, as `sim-harness eval` builds it.
