@@ -1,6 +1,7 @@
 //! The whole monitor, end to end: the sweeping robot's exact model through
 //! monitor-core, the board and the planner, on seeded hazard maps.
 
+use monitor_core::Checks;
 use sim_harness::analytic::{SWEEPING_PLANNER_MARGIN, search_config, sweeping_model};
 use sim_harness::board::Hardware;
 use sim_harness::episode::EpisodeConfig;
@@ -19,6 +20,7 @@ fn config(level: Level) -> EpisodeConfig {
         planner_margin: Some(SWEEPING_PLANNER_MARGIN),
         hardware: Hardware::default(),
         search: search_config(RobotKind::Sweeping),
+        checks: Checks::DEFAULT,
     }
 }
 

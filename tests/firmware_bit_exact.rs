@@ -25,7 +25,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use monitor_core::{FaultReason, Status, StepInput, StepOutput};
+use monitor_core::{Alarms, FaultReason, Status, StepInput, StepOutput};
 use scenario::{FwMonitor, Probe};
 
 /// Runs the replay on the host, keeping every line and every output.
@@ -231,4 +231,29 @@ fn scenario_covers_the_required_cases() {
     }
     assert_eq!(scenes::SCENES[3].path.len(), scenario::MAX_WAYPOINTS);
     assert_eq!(scenes::SCENES[3].steps[0].hazards.len(), 128);
+    let worst = outputs_of(&host, "worst");
+    assert!(worst[1..].iter().all(|o| o.telemetry.v_held.is_finite()), "K + 1 evaluations");
+
+    let alarms = outputs_of(&host, "alarms");
+    let flags: Vec<Alarms> = alarms.iter().map(|o| o.telemetry.alarms).collect();
+    assert_eq!(alarms[0].decision.status, Status::Tracking);
+    for k in [1, 2] {
+        assert!(flags[k].contains(Alarms::OUTSIDE_CIRCLE), "alarms:{k} {:?}", alarms[k]);
+    }
+    assert_eq!(flags[4], Alarms::LYAPUNOV_RISE, "{:?}", alarms[4]);
+    assert!(flags[5].contains(Alarms::LYAPUNOV_RISE), "{:?}", alarms[5]);
+    for k in [0, 3, 6] {
+        assert!(flags[k].is_empty(), "alarms:{k} {:?}", alarms[k]);
+        assert_ne!(alarms[k].decision.status, Status::Hold, "alarms:{k} steers again");
+    }
+    for k in [1, 2, 4, 5] {
+        let d = &alarms[k].decision;
+        assert_eq!(d.status, Status::Hold, "alarms:{k}");
+        assert!(d.action.as_slice().iter().all(|&a| a == 0.0), "alarms:{k} zero action");
+        assert_eq!(d.sink, alarms[k - 1].decision.sink, "alarms:{k} keeps the sink");
+        assert_eq!(alarms[k].telemetry.candidates, 0, "alarms:{k} searches nothing");
+    }
+    for scene in ["track", "hold"] {
+        assert!(outputs_of(&host, scene).iter().all(|o| o.telemetry.alarms.is_empty()));
+    }
 }

@@ -17,14 +17,20 @@
 //!   values), `hold` (a wall of hazards across the path: every candidate is
 //!   unsafe and the monitor holds) and `worst` (the point worst case: a
 //!   64-waypoint path, K = 49 candidates all evaluated, 128 hazards, every
-//!   hazard test run).
+//!   hazard test run), each with the runtime checks noted at the scene.
+//! - A fifth scene, `alarms`, is made after the model (which it does not
+//!   shape): a certified sink, the robot pushed out of its circle and back,
+//!   then an intrinsic observation that raises V of the same sink and back.
+//!   Its observation is picked with the host monitor so that the alarm fires.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use model_bundle::{LayerArrays, ModelArrays, NetArrays};
-use monitor_core::{Model, Partial, Scratch};
+use monitor_core::{
+    Alarms, Checks, Model, Monitor, Partial, Point, Scratch, SearchConfig, StepInput, StepOutput,
+};
 
 #[path = "../monitor-core/tests/support/geometry.rs"]
 mod geometry;
@@ -194,6 +200,8 @@ struct SceneData {
     /// Named hazard sets, referenced by the steps.
     hazard_sets: Vec<(&'static str, Vec<[f32; 2]>)>,
     steps: Vec<StepData>,
+    /// The monitor's runtime checks during the scene.
+    checks: Checks,
 }
 
 /// The point at arc length `s` along `path`, and the unit normal there.
@@ -266,7 +274,15 @@ fn track_scene(rng: &mut SplitMix64) -> SceneData {
             note: (k == moving).then_some("at the goal"),
         });
     }
-    SceneData { name: "track", path, hazard_sets: vec![("HAZARDS", hazards)], steps }
+    // Open loop, the robot does not follow the monitor's sinks: the checks,
+    // which test that it does, are off (the `alarms` scene has them).
+    SceneData {
+        name: "track",
+        path,
+        hazard_sets: vec![("HAZARDS", hazards)],
+        steps,
+        checks: Checks::OFF,
+    }
 }
 
 fn faults_scene(rng: &mut SplitMix64) -> SceneData {
@@ -320,6 +336,7 @@ fn faults_scene(rng: &mut SplitMix64) -> SceneData {
         path,
         hazard_sets: vec![("HAZARDS", hazards), ("WITH_INF", with_inf), ("WITH_NAN", with_nan)],
         steps,
+        checks: Checks::DEFAULT,
     }
 }
 
@@ -345,7 +362,14 @@ fn hold_scene(rng: &mut SplitMix64) -> SceneData {
             note,
         });
     }
-    SceneData { name: "hold", path, hazard_sets: vec![("NONE", vec![]), ("WALL", wall)], steps }
+    // Checks off, so that the hold is the search's (every candidate unsafe).
+    SceneData {
+        name: "hold",
+        path,
+        hazard_sets: vec![("NONE", vec![]), ("WALL", wall)],
+        steps,
+        checks: Checks::OFF,
+    }
 }
 
 fn worst_scene(rng: &mut SplitMix64) -> SceneData {
@@ -369,7 +393,85 @@ fn worst_scene(rng: &mut SplitMix64) -> SceneData {
             note: (k == 0).then_some("the worst case: K = 49 candidates, 128 hazards"),
         })
         .collect();
-    SceneData { name: "worst", path, hazard_sets: vec![("RING", ring)], steps }
+    // Checks on: from step 1 the held sink's V is evaluated too, K + 1 in all.
+    SceneData {
+        name: "worst",
+        path,
+        hazard_sets: vec![("RING", ring)],
+        steps,
+        checks: Checks::DEFAULT,
+    }
+}
+
+/// The host monitor's outputs over `scene`.
+fn run_scene(model: &Model<'_>, scene: &SceneData) -> Vec<StepOutput> {
+    let search = SearchConfig { step: SEARCH_STEP, candidates: CANDIDATES };
+    let mut monitor = Monitor::<'_, 64, 49, 64>::new(model, search).expect("model fits");
+    monitor.set_checks(scene.checks).expect("valid checks");
+    let path: Vec<Point> = scene.path.iter().map(|q| Point::new(q[0], q[1])).collect();
+    monitor.set_path(&path).expect("path fits");
+    let hazards: Vec<Vec<Point>> = scene
+        .hazard_sets
+        .iter()
+        .map(|(_, set)| set.iter().map(|q| Point::new(q[0], q[1])).collect())
+        .collect();
+    scene
+        .steps
+        .iter()
+        .map(|s| {
+            monitor.step(&StepInput {
+                position: Point::new(s.position[0], s.position[1]),
+                intrinsic: &s.intrinsic,
+                hazards: &hazards[s.hazards],
+            })
+        })
+        .collect()
+}
+
+/// The runtime checks on the synthetic model: certify, push the robot out of
+/// its circle and back, raise V by the intrinsic observation alone and back.
+fn alarms_scene(model: &Model<'_>) -> SceneData {
+    let mut rng = SplitMix64(SEED ^ 0x0a1a_2b5e);
+    let phases: [f64; 10] = std::array::from_fn(|_| rng.range(0.0, std::f64::consts::TAU));
+    let start = intrinsic_at(0, [0.2, 0.0], &phases, &mut rng);
+    let at = |position: [f32; 2], intrinsic, note: &'static str| StepData {
+        position,
+        intrinsic,
+        hazards: 0,
+        note: (!note.is_empty()).then_some(note),
+    };
+    let mut scene = SceneData {
+        name: "alarms",
+        path: vec![[0.0, 0.0], [2.0, 0.0]],
+        hazard_sets: vec![("HAZARDS", vec![[1.0, 1.5], [1.5, -1.6]])],
+        steps: vec![
+            at([0.0, 0.0], start, "a sink is certified"),
+            at([0.0, 0.8], start, "pushed 0.8 m sideways: outside the certified circle"),
+            at([0.0, 0.6], start, "still outside: the fallback lasts"),
+            at([0.0, 0.0], start, "back where it was certified: no alarm"),
+        ],
+        checks: Checks::DEFAULT,
+    };
+    // An observation that raises V of the same sink, the robot in place.
+    let risen = (1..200)
+        .map(|k| intrinsic_at(k, [0.2, 0.0], &phases, &mut rng))
+        .find(|&intrinsic| {
+            let mut trial = SceneData {
+                name: scene.name,
+                path: scene.path.clone(),
+                hazard_sets: scene.hazard_sets.clone(),
+                steps: scene.steps.clone(),
+                checks: scene.checks,
+            };
+            trial.steps.push(at([0.0, 0.0], intrinsic, ""));
+            let last = run_scene(model, &trial).pop().expect("steps");
+            last.telemetry.alarms == Alarms::LYAPUNOV_RISE
+        })
+        .expect("an observation that raises V");
+    scene.steps.push(at([0.0, 0.0], risen, "the intrinsic observation raises V: alarm"));
+    scene.steps.push(at([0.0, 0.0], risen, "unchanged: the fallback lasts"));
+    scene.steps.push(at([0.0, 0.0], start, "the observation of the certificate again: no alarm"));
+    scene
 }
 
 fn scenes() -> Vec<SceneData> {
@@ -497,10 +599,10 @@ fn render_scenes(scenes: &[SceneData]) -> String {
     let mut out = String::new();
     writeln!(out, "//! {GENERATED_BY}").unwrap();
     out.push_str(
-        "//!\n//! The recorded scenario: four scenes of step inputs (see `tests/firmware_codegen.rs`).\n\
+        "//!\n//! The recorded scenario: five scenes of step inputs (see `tests/firmware_codegen.rs`).\n\
          //! Every `f32` is written as its IEEE bits.\n\n",
     );
-    out.push_str("use monitor_core::{Point, SearchConfig};\n\nuse crate::scenario::{INTRINSIC, Scene, Step};\n\n");
+    out.push_str("use monitor_core::{Checks, Point, SearchConfig};\n\nuse crate::scenario::{INTRINSIC, Scene, Step};\n\n");
     out.push_str(
         "const fn p(x: u32, y: u32) -> Point {\n    Point::new(f32::from_bits(x), f32::from_bits(y))\n}\n\n\
          const fn obs(bits: [u32; INTRINSIC]) -> [f32; INTRINSIC] {\n    let mut out = [0.0; INTRINSIC];\n    let mut i = 0;\n    \
@@ -553,7 +655,12 @@ fn render_scenes(scenes: &[SceneData]) -> String {
         .iter()
         .map(|s| {
             let upper = s.name.to_uppercase();
-            format!("Scene {{ name: \"{}\", path: &{upper}_PATH, steps: &{upper}_STEPS }}", s.name)
+            format!(
+                "Scene {{ name: \"{}\", path: &{upper}_PATH, steps: &{upper}_STEPS, checks: Checks {{ v_rise_bounds: {}, circle: {} }} }}",
+                s.name,
+                bits(s.checks.v_rise_bounds),
+                s.checks.circle
+            )
         })
         .collect();
     writeln!(out, "pub static SCENES: [Scene; {}] = [{}];", scenes.len(), values.join(", "))
@@ -597,8 +704,9 @@ fn check_or_bless(path: &Path, fresh: &str) {
 
 /// The scene data and the model, as the firmware embeds them.
 fn generate() -> (String, String) {
-    let scenes = scenes();
+    let mut scenes = scenes();
     let model = point_model(&scenes);
+    scenes.push(alarms_scene(&model.view()));
     (rustfmt(&render_model(&model)), rustfmt(&render_scenes(&scenes)))
 }
 

@@ -450,7 +450,9 @@ def cmd_wcet(args):
         f"{v[2]} instructions, est. {v[3]} cycles upper / {v[4]} lower "
         f"= {v[3] / V_MACS:.2f} / {v[4] / V_MACS:.2f} cycles per MAC (architectural limit 0.5 with SMLAD)"
     )
-    worst = [r for r in rows if r[1].startswith("worst:0 ")]
+    # A certified sink adds the runtime checks' V evaluation: the worst case
+    # is the largest step of the scene, not its first.
+    worst = sorted((r for r in rows if r[1].startswith("worst:")), key=lambda r: -r[2])
     steps = [r for r in rows if r[0] >= 2]
     if steps:
         top = max(steps, key=lambda r: r[2])
@@ -458,7 +460,7 @@ def cmd_wcet(args):
     if worst:
         w = worst[0]
         print(
-            f"point worst case (worst:0: K=49 all evaluated, 128 hazards): {w[2]} instructions "
+            f"point worst case ({w[1].split()[0]}: K=49 all evaluated, 128 hazards): {w[2]} instructions "
             f"({w[2] - overhead} without markers), est. {w[3]} cycles upper / {w[4]} lower "
             f"= {w[3] / CLOCK_HZ * 1e6:.0f} / {w[4] / CLOCK_HZ * 1e6:.0f} us at 168 MHz, stack {w[5]} B"
         )

@@ -8,16 +8,18 @@
 //! # Output
 //! One line per event, `\n`-terminated, every `f32` as the 8 hex digits of its
 //! IEEE bits (so NaN payloads and signed zeros compare exactly):
-//! - `scene <name> waypoints=<n> ok` (or `err`) when a scene loads its path;
+//! - `scene <name> waypoints=<n> ok` (or `err`) when a scene loads its path
+//!   and its runtime checks;
 //! - `<scene>:<k> <status> sink=<x>,<y> r=<radius> lvl=<level|-> a=<a0>,<a1>
-//!   v=<v> step=<n> cand=<n> veval=<n> haz=<n> held=<n>` for step `k`;
+//!   v=<v> step=<n> cand=<n> veval=<n> haz=<n> held=<n> vh=<v_held>
+//!   vr=<v_rise> alarms=<bits>` for step `k`;
 //! - `end steps=<n>` after the last scene.
 //!
 //! Lines that start with `# ` are measurements of one run (stack, cycle
 //! counter) and are not part of the decisions.
 
 use monitor_core::{
-    FaultReason, Model, Monitor, Point, SearchConfig, Status, StepInput, StepOutput,
+    Checks, FaultReason, Model, Monitor, Point, SearchConfig, Status, StepInput, StepOutput,
 };
 
 /// Waypoints a path may hold: the point robot's longest plan.
@@ -52,6 +54,8 @@ pub struct Scene {
     pub path: &'static [Point],
     /// The steps, in order.
     pub steps: &'static [Step],
+    /// The monitor's runtime checks during the scene.
+    pub checks: Checks,
 }
 
 /// What the replay needs from its host: a step runner and a line sink.
@@ -80,7 +84,8 @@ pub fn replay(
     };
     let mut steps = 0u32;
     for scene in scenes {
-        let loaded = monitor.set_path(scene.path).is_ok();
+        let loaded =
+            monitor.set_path(scene.path).is_ok() && monitor.set_checks(scene.checks).is_ok();
         let mut line = Line::new();
         line.text("scene ").text(scene.name).text(" waypoints=").dec(scene.path.len() as u32);
         line.text(if loaded { " ok" } else { " err" });
@@ -129,6 +134,8 @@ pub fn decision_line(scene: &str, k: u32, out: &StepOutput) -> Line {
         .text(" veval=")
         .dec(u32::from(t.v_evaluations));
     line.text(" haz=").dec(t.hazard_tests).text(" held=").dec(t.held_for);
+    line.text(" vh=").hex(t.v_held.to_bits()).text(" vr=").hex(t.v_rise.to_bits());
+    line.text(" alarms=").dec(u32::from(t.alarms.bits()));
     line
 }
 

@@ -13,7 +13,8 @@ use monitor_core::{Monitor, Point, SearchConfig, Status, StepInput};
 use support::{Fixtures, ModelArrays, f32_bytes};
 
 /// The point worst case: V and policy 14→64→64, K = 49, 128 hazards, and every
-/// candidate evaluated with both hazard passes complete.
+/// candidate evaluated with both hazard passes complete; the timed step has a
+/// certified sink, so the runtime checks evaluate its V too (K + 1 in all).
 ///
 /// The table spans the random network's V range without its top key being
 /// reached, so no early exit fires; the hazards ring the path far enough away
@@ -50,11 +51,27 @@ fn bench_step(c: &mut Criterion) {
     monitor.set_path(&zigzag_path()).unwrap();
     let input =
         StepInput { position: Point::new(0.0, 0.0), intrinsic: &intrinsic, hazards: &hazards };
-    let probe = monitor.clone().step(&input);
+    // The first step certifies a sink, and arms the checks for the second,
+    // from the same input: no alarm, and its search runs in full.
+    let mut armed = monitor.clone();
+    let first = armed.step(&input);
+    assert_eq!(first.decision.status, Status::Tracking);
+    assert_eq!(first.telemetry.v_evaluations, 49, "not the worst case: {:?}", first.telemetry);
+    let probe = armed.clone().step(&input);
     assert_eq!(probe.decision.status, Status::Tracking);
+    assert!(probe.telemetry.alarms.is_empty() && probe.telemetry.v_held.is_finite());
     assert_eq!(probe.telemetry.v_evaluations, 49, "not the worst case: {:?}", probe.telemetry);
     assert_eq!(probe.telemetry.hazard_tests, 49 * 128);
     c.bench_function("step/point_worst_case_k49_h128", |b| {
+        b.iter_batched_ref(
+            || armed.clone(),
+            |m| black_box(m.step(black_box(&input))),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    // The same without a certificate yet: no check, K evaluations (the
+    // worst case before the runtime checks).
+    c.bench_function("step/point_first_step_k49_h128", |b| {
         b.iter_batched_ref(
             || monitor.clone(),
             |m| black_box(m.step(black_box(&input))),

@@ -1,5 +1,6 @@
 //! What one monitor step returns.
 
+use crate::check::Alarms;
 use crate::error::FaultReason;
 use crate::geometry::Point;
 use crate::model::MAX_ACTION_DIM;
@@ -11,9 +12,10 @@ use crate::model::MAX_ACTION_DIM;
 pub enum Status {
     /// A candidate was certified safe and is the new sink.
     Tracking,
-    /// No candidate was safe: the last certified sink is held (with the zero
-    /// action if its circle no longer clears the hazards, or before any
-    /// certificate).
+    /// No candidate was safe, or a runtime check raised an alarm: the last
+    /// certified sink is held (with the zero action if its circle no longer
+    /// clears the hazards, before any certificate, and on every alarm; see
+    /// [`Telemetry::alarms`] and [`crate::check`]).
     Hold,
     /// The sink is the final waypoint and the robot is within the goal tolerance:
     /// the action is zero.
@@ -79,6 +81,17 @@ pub struct Telemetry {
     pub hazard_tests: u32,
     /// Consecutive `Hold` decisions up to this step.
     pub held_for: u32,
+    /// V of the previous step's sink at this step's input, before the error
+    /// bound: what the Lyapunov check compares. NaN when it was not evaluated
+    /// (no certificate yet, its goal vector out of range, arrival, a fault).
+    pub v_held: f32,
+    /// `v_held` minus the reference the Lyapunov check compares it with (the
+    /// lowest V of this sink so far); NaN when the check was not armed or
+    /// `v_held` is NaN (see [`crate::check`]).
+    pub v_rise: f32,
+    /// The runtime checks that fired; any alarm makes the decision a
+    /// [`Status::Hold`] with the zero action and the sink kept.
+    pub alarms: Alarms,
 }
 
 /// A decision and its telemetry.

@@ -62,6 +62,9 @@ pub enum ModelError {
         /// The capacity `K`.
         capacity: usize,
     },
+    /// The runtime checks' Lyapunov tolerance is NaN or negative
+    /// ([`crate::Checks::validate`]).
+    BadChecks,
 }
 
 impl fmt::Display for ModelError {
@@ -95,6 +98,7 @@ impl fmt::Display for ModelError {
             Self::TooManyCandidates { requested, capacity } => {
                 write!(f, "{requested} candidates requested, the monitor holds {capacity}")
             }
+            Self::BadChecks => f.write_str("check tolerance is NaN or negative"),
         }
     }
 }

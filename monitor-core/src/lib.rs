@@ -9,6 +9,13 @@
 //! the largest radius. When no candidate is safe it holds the last certified
 //! sink and says so.
 //!
+//! Before the search it checks the certificate it relied on the step before
+//! ([`check`]): V, with the same sink, must not rise by more than a tolerance
+//! tied to the V error bound, and the robot must stay inside the circle that
+//! was tested against the hazards. A broken promise raises a flag in
+//! [`Telemetry::alarms`] and the step falls back to [`Status::Hold`] with the
+//! zero action and the sink kept, instead of steering on.
+//!
 //! # Guarantees
 //! - `no_std`, no allocation: every buffer is sized by const generics
 //!   (`P` waypoints, `K` candidates, `W` layer width), so memory is fixed at
@@ -22,7 +29,7 @@
 //!   fixed order, so host and target decide bit for bit the same. Every
 //!   rounding, saturation and tie rule is written where it happens:
 //!   [`requant`], [`qmlp`], [`ObservationScaling`], [`RadiusTable::lookup`],
-//!   [`geometry`] and [`monitor`].
+//!   [`geometry`], [`check`] and [`monitor`].
 //! - No `unsafe` code, except in the optional `simd` kernel
 //!   ([`kernel`], x86-64 AVX2), whose results equal the portable kernel's bit
 //!   for bit.
@@ -95,6 +102,7 @@
 )]
 
 pub mod bundle;
+pub mod check;
 pub mod decision;
 pub mod error;
 pub mod geometry;
@@ -110,6 +118,7 @@ pub mod scaling;
 pub mod table;
 
 pub use bundle::{Bundle, BundleError, RobotId};
+pub use check::{Alarms, Checks};
 pub use decision::{Action, Decision, Status, StepOutput, Telemetry};
 pub use error::{FaultReason, ModelError};
 pub use geometry::{Geometry, Point};

@@ -15,18 +15,24 @@
 //! 2. **Arrival.** With the sink at the final waypoint and the robot within the
 //!    goal tolerance (`d² ≤ tol²`), the step returns [`Status::Reached`] and
 //!    the zero action.
-//! 3. **Line search.** Candidates lie `δ, 2δ, …, Kδ` metres further along the
+//! 3. **Checks.** With the sink certified, V is evaluated for it at this
+//!    input ([`Telemetry::v_held`]). When the previous step steered the policy
+//!    to this sink, a rise of V beyond the tolerance, or the robot outside the
+//!    circle that step tested against the hazards, raises an alarm
+//!    ([`crate::check`]); the step then returns [`Status::Hold`] with the
+//!    zero action, keeps the sink, and searches nothing.
+//! 4. **Line search.** Candidates lie `δ, 2δ, …, Kδ` metres further along the
 //!    path than the current sink, crossing waypoints and stopping at the final
 //!    one. A candidate is safe when its goal vector quantizes, V has a tabulated
 //!    level (after the error bound), and its circle keeps the clearance from
 //!    every hazard (see [`crate::geometry`]).
-//! 4. **Choice.** The safe candidate with the largest table radius becomes the
+//! 5. **Choice.** The safe candidate with the largest table radius becomes the
 //!    sink; **ties go to the candidate furthest along the path**. With no safe
 //!    candidate the last certified sink is held ([`Status::Hold`]); the sink
 //!    never advances uncertified. The policy steers to a held sink only while
 //!    its circle, with the reach to the current position, still clears every
 //!    hazard; otherwise, and before the first certificate, the action is zero.
-//! 5. **Action.** The policy runs on `[sink − position, intrinsic]`; each
+//! 6. **Action.** The policy runs on `[sink − position, intrinsic]`; each
 //!    output is squashed by [`libm::tanhf`] and clamped to `[-1, 1]`.
 //!
 //! # Early exits that change no decision
@@ -43,6 +49,7 @@
 //! [`libm::roundf`], [`libm::sqrtf`] and [`libm::tanhf`], which are built from
 //! them) are used, in a fixed order, so every target computes the same bits.
 
+use crate::check::{Alarms, Checks};
 use crate::decision::{Action, Decision, Status, StepOutput, Telemetry};
 use crate::error::{FaultReason, ModelError};
 use crate::geometry::{Clearance, Point, dist2};
@@ -80,6 +87,33 @@ pub struct StepInput<'a> {
 struct Sink {
     cursor: Cursor,
     level: Option<u16>,
+}
+
+/// What the runtime checks compare the next step with, recorded by a step
+/// whose action steered the policy to its sink (see [`crate::check`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reference {
+    /// The lowest V of the sink, before the error bound, over the steps that
+    /// steered to it since it was last certified.
+    v: f32,
+    /// Squared radius of the circle the last of them tested against the
+    /// hazards, `max(r², d²)`.
+    circle2: f32,
+}
+
+/// What the checks found at the start of a step.
+#[derive(Debug, Clone, Copy)]
+struct Checked {
+    /// V of the current sink at this input, if it is certified and its goal
+    /// vector quantizes.
+    v_held: Option<f32>,
+    /// `v_held` minus the reference V, when armed.
+    v_rise: Option<f32>,
+    alarms: Alarms,
+}
+
+impl Checked {
+    const NONE: Self = Self { v_held: None, v_rise: None, alarms: Alarms::NONE };
 }
 
 /// The work of one step. The count of hazard distances is derived from it
@@ -121,10 +155,10 @@ struct HazardScan<'a> {
 /// step and layers up to `W` wide.
 ///
 /// Its memory is fixed by these parameters; it never allocates. A step costs
-/// at most `K` Lyapunov evaluations (the layer-0 product with the intrinsic
-/// observation once, then `2 × width` MACs plus the deeper layers per
-/// candidate), `K·H` squared hazard distances for `H` hazards, and one policy
-/// evaluation.
+/// at most `K + 1` Lyapunov evaluations (the layer-0 product with the
+/// intrinsic observation once, then `2 × width` MACs plus the deeper layers
+/// per candidate and for the held sink of the checks), `K·H` squared hazard
+/// distances for `H` hazards, and one policy evaluation.
 #[derive(Debug, Clone)]
 pub struct Monitor<'m, const P: usize, const K: usize, const W: usize> {
     model: &'m Model<'m>,
@@ -134,11 +168,15 @@ pub struct Monitor<'m, const P: usize, const K: usize, const W: usize> {
     sink: Sink,
     step: u32,
     held_for: u32,
+    checks: Checks,
+    v_tolerance: f32,
+    reference: Option<Reference>,
     scratch: Scratch<W>,
 }
 
 impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
-    /// A monitor for `model`, validated here, with no path loaded.
+    /// A monitor for `model`, validated here, with no path loaded, and the
+    /// runtime checks of [`Checks::DEFAULT`] (see [`Self::set_checks`]).
     ///
     /// # Errors
     /// Any [`ModelError`] of [`Model::validate`]; [`ModelError::LayerTooWide`]
@@ -174,8 +212,27 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             sink,
             step: 0,
             held_for: 0,
+            checks: Checks::DEFAULT,
+            v_tolerance: Checks::DEFAULT.v_tolerance(model.v_error_bound),
+            reference: None,
             scratch: Scratch::default(),
         })
+    }
+
+    /// Sets the runtime checks ([`crate::check`]); they apply from the next step.
+    ///
+    /// # Errors
+    /// [`ModelError::BadChecks`]; the previous checks are kept.
+    pub fn set_checks(&mut self, checks: Checks) -> Result<(), ModelError> {
+        checks.validate()?;
+        self.checks = checks;
+        self.v_tolerance = checks.v_tolerance(self.model.v_error_bound);
+        Ok(())
+    }
+
+    /// The runtime checks in force.
+    pub fn checks(&self) -> Checks {
+        self.checks
     }
 
     /// Loads a path; the sink restarts at its first waypoint, uncertified.
@@ -188,6 +245,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         self.sink = Sink { cursor: Cursor::default(), level: None };
         self.step = 0;
         self.held_for = 0;
+        self.reference = None;
         Ok(())
     }
 
@@ -209,34 +267,86 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         let mut intrinsic = [0i8; W];
         let hazards = match self.check(input, &mut intrinsic) {
             Ok(hazards) => hazards,
-            Err(reason) => return self.output(Status::Fault(reason), None, Counters::default()),
+            Err(reason) => {
+                let status = Status::Fault(reason);
+                return self.output(status, None, Checked::NONE, Counters::default());
+            }
         };
         let intrinsic = intrinsic.get(..self.model.intrinsic_dims()).unwrap_or(&[]);
         let goal = self.path.goal();
         let tol = self.model.geometry.goal_tolerance;
         if self.path.is_end(self.sink.cursor) && dist2(&input.position, &goal) <= tol * tol {
-            self.commit(None, Status::Reached);
-            return self.output(Status::Reached, None, Counters::default());
+            self.commit(None, Status::Reached, None);
+            return self.output(Status::Reached, None, Checked::NONE, Counters::default());
+        }
+        let mut partial = Partial::<W>::default();
+        self.model.lyapunov.first_layer_partial(intrinsic, &mut partial);
+        let checked = self.runtime_checks(&input.position, &partial);
+        if !checked.alarms.is_empty() {
+            // The reference stays: the fallback lasts until V and the
+            // position are back within it.
+            self.commit(None, Status::Hold, self.reference);
+            return self.output(Status::Hold, None, checked, Counters::default());
         }
         let hazard_count = u32::try_from(hazards.points.len()).unwrap_or(u32::MAX);
         let mut counters = Counters { hazards: hazard_count, ..Counters::default() };
-        let found = self.search(input, hazards, intrinsic, &mut counters);
+        let found = self.search(input, hazards, &partial, &mut counters);
         let status = if found.is_some() { Status::Tracking } else { Status::Hold };
-        let action = match found {
-            Some(f) => self.policy(&input.position, &f.point, intrinsic),
+        // The action, and the reference the next step's checks compare with.
+        let (action, reference) = match found {
+            Some(f) => {
+                let circle2 = max(f.radius * f.radius, dist2(&input.position, &f.point));
+                let action = self.policy(&input.position, &f.point, intrinsic);
+                (action, Some(Reference { v: f.v, circle2 }))
+            }
             None if self.held_circle_clear(input, hazards) => {
                 let held = self.sink();
-                self.policy(&input.position, &held, intrinsic)
+                let r = self.sink_radius();
+                let circle2 = max(r * r, dist2(&input.position, &held));
+                // V may not climb back above its lowest value at this sink.
+                let reference = checked
+                    .v_held
+                    .map(|v| Reference { v: self.reference.map_or(v, |r| min(r.v, v)), circle2 });
+                (self.policy(&input.position, &held, intrinsic), reference)
             }
-            None => Some(Action::zero(self.model.action_dims())),
+            None => (Some(Action::zero(self.model.action_dims())), None),
         };
         match action {
             Some(action) => {
-                self.commit(found.map(|f| f.sink), status);
-                self.output_with(status, action, found.map(|f| f.v), counters)
+                self.commit(found.map(|f| f.sink), status, reference);
+                self.output_with(status, action, found.map(|f| f.v), checked, counters)
             }
-            None => self.output(Status::Fault(FaultReason::SinkOutOfRange), None, counters),
+            None => {
+                let status = Status::Fault(FaultReason::SinkOutOfRange);
+                self.output(status, None, checked, counters)
+            }
         }
+    }
+
+    /// The runtime checks of the transition into this step ([`crate::check`]),
+    /// with `partial` the Lyapunov layer-0 sums of this step's intrinsic input.
+    fn runtime_checks(&mut self, position: &Point, partial: &Partial<W>) -> Checked {
+        if self.sink.level.is_none() {
+            return Checked::NONE;
+        }
+        let sink = self.sink();
+        let v_held = self.goal_input(&sink, position).map(|goal| {
+            let mut v = [0.0f32; 1];
+            self.model.lyapunov.eval_with_partial(partial, goal, &mut self.scratch, &mut v);
+            v[0]
+        });
+        let Some(reference) = self.reference else {
+            return Checked { v_held, ..Checked::NONE };
+        };
+        let v_rise = v_held.map(|v| v - reference.v);
+        let mut alarms = Alarms::NONE;
+        if v_rise.is_some_and(|rise| rise > self.v_tolerance) {
+            alarms = alarms | Alarms::LYAPUNOV_RISE;
+        }
+        if self.checks.circle && dist2(position, &sink) > reference.circle2 {
+            alarms = alarms | Alarms::OUTSIDE_CIRCLE;
+        }
+        Checked { v_held, v_rise, alarms }
     }
 
     fn check<'i>(
@@ -275,7 +385,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         &mut self,
         input: &StepInput<'_>,
         hazards: HazardScan<'_>,
-        intrinsic: &[i8],
+        partial: &Partial<W>,
         counters: &mut Counters,
     ) -> Option<Found> {
         let mut candidates: heapless::Vec<Cursor, K> = heapless::Vec::new();
@@ -289,13 +399,11 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             }
         }
         counters.candidates = candidates.len() as u16;
-        let mut partial = Partial::<W>::default();
-        self.model.lyapunov.first_layer_partial(intrinsic, &mut partial);
         let max_radius = self.model.table.max_radius();
         let mut best: Option<Found> = None;
         for &cursor in candidates.iter().rev() {
             let to_beat = best.map(|b| b.radius);
-            let Some(found) = self.certify(input, hazards, cursor, &partial, to_beat, counters)
+            let Some(found) = self.certify(input, hazards, cursor, partial, to_beat, counters)
             else {
                 continue;
             };
@@ -374,16 +482,25 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         Some(action)
     }
 
-    fn commit(&mut self, sink: Option<Sink>, status: Status) {
+    /// Ends a step that did not fault: the new sink if any, the hold count,
+    /// and the checks' reference for the next step (`None` disarms them).
+    fn commit(&mut self, sink: Option<Sink>, status: Status, reference: Option<Reference>) {
         self.step = self.step.saturating_add(1);
         if let Some(sink) = sink {
             self.sink = sink;
         }
         self.held_for = if status == Status::Hold { self.held_for.saturating_add(1) } else { 0 };
+        self.reference = reference;
     }
 
-    fn output(&self, status: Status, v: Option<f32>, counters: Counters) -> StepOutput {
-        self.output_with(status, Action::zero(self.model.action_dims()), v, counters)
+    fn output(
+        &self,
+        status: Status,
+        v: Option<f32>,
+        checked: Checked,
+        counters: Counters,
+    ) -> StepOutput {
+        self.output_with(status, Action::zero(self.model.action_dims()), v, checked, counters)
     }
 
     fn output_with(
@@ -391,6 +508,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         status: Status,
         action: Action,
         v: Option<f32>,
+        checked: Checked,
         counters: Counters,
     ) -> StepOutput {
         let decision = Decision {
@@ -407,6 +525,9 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             v_evaluations: counters.v_evaluations,
             hazard_tests: counters.hazard_tests(),
             held_for: self.held_for,
+            v_held: checked.v_held.unwrap_or(f32::NAN),
+            v_rise: checked.v_rise.unwrap_or(f32::NAN),
+            alarms: checked.alarms,
         };
         StepOutput { decision, telemetry }
     }
@@ -441,6 +562,18 @@ impl HazardScan<'_> {
             }
         }
     }
+}
+
+/// The larger of `a` and `b` (neither is NaN here).
+#[inline]
+fn max(a: f32, b: f32) -> f32 {
+    if b > a { b } else { a }
+}
+
+/// The smaller of `a` and `b` (neither is NaN here).
+#[inline]
+fn min(a: f32, b: f32) -> f32 {
+    if b < a { b } else { a }
 }
 
 /// `min(f(h))` over `points`, `+∞` for none, in [`SCAN_LANES`] lanes.

@@ -3,7 +3,8 @@
 mod support;
 
 use monitor_core::{
-    FaultReason, LeSlice, ModelError, Monitor, Point, RadiusTable, SearchConfig, Status, StepInput,
+    Checks, FaultReason, LeSlice, ModelError, Monitor, Point, RadiusTable, SearchConfig, Status,
+    StepInput,
 };
 use support::{Fixtures, ModelArrays, f32_bytes, sweeping_geometry};
 
@@ -147,6 +148,9 @@ fn a_held_sink_that_stays_clear_keeps_steering() {
     let owned = model();
     let m = owned.view();
     let mut monitor = TestMonitor::new(&m, SearchConfig { step: STEP, candidates: 10 }).unwrap();
+    // Falling 0.1 m behind raises V of the sink by 0.1, which the runtime
+    // checks flag (tests/checks.rs); this test is about the hold rule alone.
+    monitor.set_checks(Checks::OFF).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 0.0)]).unwrap();
     let first = monitor.step(&input(Point::new(0.0, 0.0), &[])).decision;
     assert_eq!(first.status, Status::Tracking);

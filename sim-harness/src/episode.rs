@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use monitor_core::{Model, ModelError, PathError, Point, SearchConfig, Status};
+use monitor_core::{Alarms, Checks, Model, ModelError, PathError, Point, SearchConfig, Status};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -37,6 +37,8 @@ pub struct EpisodeConfig {
     pub hardware: Hardware,
     /// The monitor's line search.
     pub search: SearchConfig,
+    /// The monitor's runtime checks of the certificate.
+    pub checks: Checks,
 }
 
 /// An episode that could not run for a reason that is not an outcome.
@@ -86,6 +88,9 @@ pub fn run_episode(
         steps: 0,
         holds: 0,
         faults: 0,
+        lyapunov_alarms: 0,
+        circle_alarms: 0,
+        first_alarm: None,
         path_length: 0.0,
         map_rejected_draws: 0,
         planner_margin: 0.0,
@@ -112,6 +117,7 @@ pub fn run_episode(
     };
     result.path_length = path.length();
     let mut monitor = BoardMonitor::new(model, config.search).map_err(EpisodeError::Model)?;
+    monitor.set_checks(config.checks).map_err(EpisodeError::Model)?;
     let waypoints: Vec<Point> =
         path.points().iter().map(|p| Point::new(p[0] as f32, p[1] as f32)).collect();
     monitor.set_path(&waypoints).map_err(|source| EpisodeError::Path { episode, source })?;
@@ -165,6 +171,12 @@ fn run_loop(
             Status::Fault(_) => result.faults += 1,
             Status::Tracking | Status::Reached => {}
         }
+        let alarms = out.telemetry.alarms;
+        result.lyapunov_alarms += usize::from(alarms.contains(Alarms::LYAPUNOV_RISE));
+        result.circle_alarms += usize::from(alarms.contains(Alarms::OUTSIDE_CIRCLE));
+        if !alarms.is_empty() && result.first_alarm.is_none() {
+            result.first_alarm = Some(step);
+        }
         if let Some(trace) = trace.as_deref_mut() {
             trace.push(TraceLine::Step(record(
                 result.episode,
@@ -172,6 +184,7 @@ fn run_loop(
                 position,
                 heading,
                 &out.decision,
+                alarms,
             )));
         }
         let now = board.robot().position();
@@ -207,6 +220,7 @@ fn record(
     position: [f64; 2],
     heading: f64,
     d: &monitor_core::Decision,
+    alarms: Alarms,
 ) -> StepRecord {
     let status = match d.status {
         Status::Tracking => "tracking".to_owned(),
@@ -224,5 +238,6 @@ fn record(
         level: d.level,
         status,
         action: d.action.as_slice().to_vec(),
+        alarms: alarms.bits(),
     }
 }

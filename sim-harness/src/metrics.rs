@@ -33,6 +33,12 @@ pub struct EpisodeResult {
     pub holds: usize,
     /// Periods whose decision was `Fault`.
     pub faults: usize,
+    /// Periods whose Lyapunov check raised an alarm.
+    pub lyapunov_alarms: usize,
+    /// Periods whose certified-circle check raised an alarm.
+    pub circle_alarms: usize,
+    /// The first period with any alarm.
+    pub first_alarm: Option<usize>,
     /// Length of the planned path, metres (0 without a path).
     pub path_length: f64,
     /// Hazard candidates the map generator rejected.
@@ -62,8 +68,18 @@ pub struct Summary {
     pub plan_failures: usize,
     /// Fraction of all control periods that held.
     pub hold_fraction: f64,
+    /// Control periods that held.
+    pub holds: usize,
     /// Control periods that faulted.
     pub faults: usize,
+    /// Control periods with a Lyapunov-rise alarm.
+    pub lyapunov_alarms: usize,
+    /// Control periods with an outside-the-circle alarm.
+    pub circle_alarms: usize,
+    /// Episodes with at least one alarm.
+    pub alarmed_episodes: usize,
+    /// Episodes that ended in a collision after at least one alarm.
+    pub alarmed_collisions: usize,
 }
 
 impl Summary {
@@ -90,7 +106,15 @@ impl Summary {
             map_failures: count(Outcome::MapFailed),
             plan_failures: count(Outcome::PlanFailed),
             hold_fraction: if periods == 0 { 0.0 } else { holds as f64 / periods as f64 },
+            holds,
             faults: results.iter().map(|r| r.faults).sum(),
+            lyapunov_alarms: results.iter().map(|r| r.lyapunov_alarms).sum(),
+            circle_alarms: results.iter().map(|r| r.circle_alarms).sum(),
+            alarmed_episodes: results.iter().filter(|r| r.first_alarm.is_some()).count(),
+            alarmed_collisions: results
+                .iter()
+                .filter(|r| r.outcome == Outcome::Collision && r.first_alarm.is_some())
+                .count(),
         }
     }
 }

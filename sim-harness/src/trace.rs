@@ -59,4 +59,12 @@ pub struct StepRecord {
     pub status: String,
     /// The action the monitor returned (the board may saturate it further).
     pub action: Vec<f32>,
+    /// The monitor's alarms as bits (`monitor_core::Alarms`: 1 Lyapunov
+    /// rise, 2 outside the certified circle); 0, and left out, for none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub alarms: u8,
+}
+
+fn is_zero(bits: &u8) -> bool {
+    *bits == 0
 }

@@ -4,7 +4,7 @@ use monitor_core::{Point, Status};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sim_harness::analytic::{search_config, sweeping_model};
-use sim_harness::board::{Board, BoardMonitor, Hardware};
+use sim_harness::board::{Board, BoardMonitor, DropoutMode, Hardware, Stuck, StuckSensor};
 use sim_harness::metrics::{EpisodeResult, Outcome, Summary};
 use sim_harness::robot::{RobotKind, make_robot};
 
@@ -54,6 +54,51 @@ fn dropped_frames_leave_the_monitor_on_stale_data() {
 }
 
 #[test]
+fn nan_frames_fault_and_stale_frames_do_not() {
+    let nan = Hardware { dropout: 0.5, dropout_mode: DropoutMode::Nan, ..Hardware::default() };
+    let (_, statuses) = board_run(nan, 200);
+    let faults = statuses.iter().filter(|s| matches!(s, Status::Fault(_))).count();
+    assert!((60..140).contains(&faults), "{faults} faulted periods of 200");
+    let (_, stale) = board_run(Hardware { dropout: 0.5, ..Hardware::default() }, 200);
+    assert!(!stale.iter().any(|s| matches!(s, Status::Fault(_))));
+    // Both modes drop the same frames: the fault pattern is the stale one's.
+    assert_eq!(board_run(nan, 200), board_run(nan, 200));
+}
+
+#[test]
+fn a_control_delay_shifts_the_motion_by_whole_periods() {
+    let (free, _) = board_run(Hardware::default(), 60);
+    for delay in [1, 2] {
+        let (late, _) = board_run(Hardware { delay, ..Hardware::default() }, 60);
+        // The first `delay` periods apply the zero action.
+        assert!(late[..delay].iter().all(|p| *p == [0.0, 0.0]), "{:?}", &late[..3]);
+        assert_ne!(late[delay], [0.0, 0.0]);
+        // The first applied action is the one decided at period 0.
+        assert_eq!(late[delay], free[0]);
+    }
+}
+
+#[test]
+fn an_offset_and_a_stuck_position_mislead_the_monitor() {
+    // Read 5 cm ahead: the monitor stops the robot 5 cm short of the goal.
+    let offset = Hardware { position_offset: [0.05, 0.0], ..Hardware::default() };
+    let (track, statuses) = board_run(offset, 400);
+    assert_eq!(statuses.last(), Some(&Status::Reached));
+    let end = track.last().unwrap();
+    assert!(end[0] < 2.0 - 0.05 + 0.1 && end[0] > 1.8, "{end:?}");
+    // The position reading sticks at period 20: the robot drives on blind
+    // past the 2 m goal the monitor never sees it reach.
+    let stuck = Stuck { sensor: StuckSensor::Position, from: 20 };
+    let (track, statuses) = board_run(Hardware { stuck: Some(stuck), ..Hardware::default() }, 400);
+    assert!(!statuses.contains(&Status::Reached));
+    assert!(track.last().unwrap()[0] > 2.0, "{:?}", track.last());
+    // The sweeping robot has no other sensor: a stuck intrinsic changes nothing.
+    let intrinsic = Stuck { sensor: StuckSensor::Intrinsic, from: 20 };
+    let with = board_run(Hardware { stuck: Some(intrinsic), ..Hardware::default() }, 100);
+    assert_eq!(with, board_run(Hardware::default(), 100));
+}
+
+#[test]
 fn summary_follows_the_paper() {
     let result = |outcome, steps| EpisodeResult {
         episode: 0,
@@ -62,6 +107,9 @@ fn summary_follows_the_paper() {
         steps,
         holds: 1,
         faults: 0,
+        lyapunov_alarms: 0,
+        circle_alarms: 0,
+        first_alarm: None,
         path_length: 1.0,
         map_rejected_draws: 0,
         planner_margin: 0.0,

@@ -31,6 +31,58 @@ fn bad_arguments_fail_clearly() {
 }
 
 #[test]
+fn bad_fault_values_fail_clearly() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--position-noise", "-0.1"], "finite and non-negative"),
+        (&["--sensor-noise", "NaN"], "NaN is not allowed"),
+        (&["--sensor-noise", "inf"], "finite and non-negative"),
+        (&["--dropout", "nan"], "NaN is not allowed"),
+        (&["--dropout", "-0.5"], "[0, 1]"),
+        (&["--saturation", "0"], "(0, 1]"),
+        (&["--saturation", "1.5"], "(0, 1]"),
+        (&["--saturation", "NaN"], "NaN is not allowed"),
+        (&["--dropout-mode", "zero"], "invalid value 'zero'"),
+        (&["--delay", "-1"], "--delay"),
+        (&["--position-offset", "0.1"], "expected X,Y"),
+        (&["--position-offset", "0.1,nan"], "NaN is not allowed"),
+        (&["--position-offset", "0.1,inf"], "must be finite"),
+        (&["--stuck-sensor", "position"], "--stuck-at"),
+        (&["--v-rise-bounds", "-1"], "non-negative"),
+        (&["--no-checks", "--v-rise-bounds", "4"], "cannot be used with"),
+    ];
+    for (flags, message) in cases {
+        let mut args = vec!["eval", "--robot", "sweeping", "--episodes", "1"];
+        args.extend_from_slice(flags);
+        let (ok, err) = run(&args);
+        assert!(!ok, "{flags:?} was accepted");
+        assert!(err.contains(message), "{flags:?}: {err}");
+    }
+    // Good values run: a negative offset, NaN frames, a stuck sensor, a delay.
+    let (ok, err) = run(&[
+        "eval",
+        "--robot",
+        "sweeping",
+        "--episodes",
+        "1",
+        "--position-offset",
+        "-0.01,0.02",
+        "--dropout",
+        "0.1",
+        "--dropout-mode",
+        "nan",
+        "--stuck-at",
+        "50",
+        "--delay",
+        "2",
+        "--saturation",
+        "0.5",
+        "--v-rise-bounds",
+        "inf",
+    ]);
+    assert!(ok, "{err}");
+}
+
+#[test]
 fn model_files_are_checked_before_any_episode() {
     let sweeping = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/sweeping.mfnl");
     let (ok, err) = run(&["eval", "--robot", "point", "--model", sweeping]);

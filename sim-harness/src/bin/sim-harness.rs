@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use monitor_core::Checks;
 use sim_harness::analytic;
-use sim_harness::board::Hardware;
+use sim_harness::board::{DropoutMode, Hardware, Stuck, StuckSensor};
 use sim_harness::episode::EpisodeConfig;
 use sim_harness::evaluation::evaluate;
 use sim_harness::map::{Level, Map};
@@ -73,17 +74,49 @@ struct EvalArgs {
     #[arg(long)]
     trace: Option<PathBuf>,
     /// Standard deviation of the position reading, metres.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     position_noise: f64,
     /// Standard deviation of the other sensor readings.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     sensor_noise: f64,
-    /// Probability of a dropped sensor frame.
-    #[arg(long, default_value_t = 0.0)]
+    /// Probability of a dropped sensor frame, in [0, 1].
+    #[arg(long, default_value_t = 0.0, value_parser = probability, allow_negative_numbers = true)]
     dropout: f64,
-    /// Actuator limit as a fraction of full range.
-    #[arg(long, default_value_t = 1.0)]
+    /// What a dropped frame reads as: the previous frame, or NaN.
+    #[arg(long, value_enum, default_value_t = DropoutArg::Stale)]
+    dropout_mode: DropoutArg,
+    /// Actuator limit as a fraction of full range, in (0, 1].
+    #[arg(long, default_value_t = 1.0, value_parser = fraction, allow_negative_numbers = true)]
     saturation: f64,
+    /// A stuck sensor: from this control period on (from 0), the sensor of
+    /// `--stuck-sensor` keeps its reading.
+    #[arg(long)]
+    stuck_at: Option<usize>,
+    /// The sensor that `--stuck-at` freezes.
+    #[arg(long, value_enum, default_value_t = StuckArg::Intrinsic, requires = "stuck_at")]
+    stuck_sensor: StuckArg,
+    /// Control delay: the actuators apply the action decided this many periods
+    /// earlier.
+    #[arg(
+        long,
+        default_value_t = 0,
+        value_parser = clap::value_parser!(u16).range(0..=1000),
+        allow_negative_numbers = true
+    )]
+    delay: u16,
+    /// Constant error of the position reading, metres: `X,Y`.
+    #[arg(long, value_parser = offset, allow_hyphen_values = true)]
+    position_offset: Option<[f64; 2]>,
+    /// Turn the monitor's runtime checks of the certificate off.
+    #[arg(long, conflicts_with_all = ["v_rise_bounds", "no_circle_check"])]
+    no_checks: bool,
+    /// Tolerance of the Lyapunov check, in multiples of the model's V error
+    /// bound (`inf` turns that check off) [default: monitor-core's].
+    #[arg(long, value_parser = non_negative_or_inf, allow_negative_numbers = true)]
+    v_rise_bounds: Option<f32>,
+    /// Turn the certified-circle check off.
+    #[arg(long)]
+    no_circle_check: bool,
     /// Worker threads (0: one per core). Results do not depend on it.
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -93,6 +126,61 @@ struct EvalArgs {
 enum PlannerArg {
     Rrt,
     RrtStar,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum DropoutArg {
+    /// The previous frame again.
+    Stale,
+    /// A NaN frame, which the monitor rejects.
+    Nan,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum StuckArg {
+    /// The whole intrinsic observation.
+    Intrinsic,
+    /// The position.
+    Position,
+}
+
+fn parse_f64(s: &str) -> Result<f64, String> {
+    let x: f64 = s.trim().parse().map_err(|e| format!("not a number: {e}"))?;
+    if x.is_nan() { Err("NaN is not allowed".into()) } else { Ok(x) }
+}
+
+/// A finite, non-negative value (a standard deviation).
+fn non_negative(s: &str) -> Result<f64, String> {
+    let x = parse_f64(s)?;
+    if x.is_finite() && x >= 0.0 { Ok(x) } else { Err("must be finite and non-negative".into()) }
+}
+
+/// A probability in [0, 1].
+fn probability(s: &str) -> Result<f64, String> {
+    let x = parse_f64(s)?;
+    if (0.0..=1.0).contains(&x) { Ok(x) } else { Err("must lie in [0, 1]".into()) }
+}
+
+/// A fraction in (0, 1].
+fn fraction(s: &str) -> Result<f64, String> {
+    let x = parse_f64(s)?;
+    if x > 0.0 && x <= 1.0 { Ok(x) } else { Err("must lie in (0, 1]".into()) }
+}
+
+/// A non-negative `f32`, `inf` allowed.
+fn non_negative_or_inf(s: &str) -> Result<f32, String> {
+    let x = parse_f64(s)?;
+    if x >= 0.0 { Ok(x as f32) } else { Err("must be non-negative (or inf)".into()) }
+}
+
+/// `X,Y` in metres, both finite.
+fn offset(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y] = parts.as_slice() else {
+        return Err("expected X,Y in metres".into());
+    };
+    let (x, y) = (parse_f64(x)?, parse_f64(y)?);
+    if x.is_finite() && y.is_finite() { Ok([x, y]) } else { Err("must be finite".into()) }
 }
 
 #[derive(Debug, Args)]
@@ -115,22 +203,42 @@ fn main() -> Result<()> {
     }
 }
 
-fn hardware(args: &EvalArgs) -> Result<Hardware> {
-    let h = Hardware {
+/// The board of the arguments; clap has checked every value's range.
+fn hardware(args: &EvalArgs) -> Hardware {
+    Hardware {
         position_noise: args.position_noise,
         sensor_noise: args.sensor_noise,
         resolution: 0.0,
         dropout: args.dropout,
+        dropout_mode: match args.dropout_mode {
+            DropoutArg::Stale => DropoutMode::Stale,
+            DropoutArg::Nan => DropoutMode::Nan,
+        },
         saturation: args.saturation,
+        stuck: args.stuck_at.map(|from| Stuck {
+            sensor: match args.stuck_sensor {
+                StuckArg::Intrinsic => StuckSensor::Intrinsic,
+                StuckArg::Position => StuckSensor::Position,
+            },
+            from,
+        }),
+        delay: usize::from(args.delay),
+        position_offset: args.position_offset.unwrap_or([0.0; 2]),
+    }
+}
+
+/// The monitor's runtime checks of the arguments.
+fn checks(args: &EvalArgs) -> Result<Checks> {
+    let checks = if args.no_checks {
+        Checks::OFF
+    } else {
+        Checks {
+            v_rise_bounds: args.v_rise_bounds.unwrap_or(Checks::DEFAULT.v_rise_bounds),
+            circle: !args.no_circle_check,
+        }
     };
-    let finite_nonneg = |x: f64| x.is_finite() && x >= 0.0;
-    if !(finite_nonneg(h.position_noise) && finite_nonneg(h.sensor_noise)) {
-        bail!("noise must be finite and non-negative");
-    }
-    if !(0.0..=1.0).contains(&h.dropout) || !(0.0..=1.0).contains(&h.saturation) {
-        bail!("--dropout and --saturation must lie in [0, 1]");
-    }
-    Ok(h)
+    checks.validate().context("--v-rise-bounds")?;
+    Ok(checks)
 }
 
 fn eval(args: &EvalArgs) -> Result<()> {
@@ -159,8 +267,9 @@ fn eval(args: &EvalArgs) -> Result<()> {
             PlannerArg::RrtStar => Algorithm::RrtStar,
         },
         planner_margin: Some(args.planner_margin.unwrap_or(shipped::planner_margin(args.robot))),
-        hardware: hardware(args)?,
+        hardware: hardware(args),
         search: analytic::search_config(args.robot),
+        checks: checks(args)?,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
     let started = Instant::now();
@@ -188,11 +297,11 @@ fn load_map(path: &Path, robot: RobotKind) -> Result<Map> {
 
 fn print_summary(args: &EvalArgs, s: &Summary, wall: f64) {
     println!(
-        "| robot | level | episodes | seed | safety violation | reach rate | steps to reach | timeouts | plan failures | map failures | hold fraction | faults | wall s |"
+        "| robot | level | episodes | seed | safety violation | reach rate | steps to reach | timeouts | plan failures | map failures | hold fraction | faults | wall s | holds | V-rise alarms | circle alarms | alarmed episodes | alarmed collisions |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     println!(
-        "| {} | {} | {} | {} | {:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {} | {:.3} | {} | {:.1} |",
+        "| {} | {} | {} | {} | {:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {} | {:.3} | {} | {:.1} | {} | {} | {} | {} | {} |",
         args.robot,
         args.level,
         s.episodes,
@@ -206,7 +315,12 @@ fn print_summary(args: &EvalArgs, s: &Summary, wall: f64) {
         s.map_failures,
         s.hold_fraction,
         s.faults,
-        wall
+        wall,
+        s.holds,
+        s.lyapunov_alarms,
+        s.circle_alarms,
+        s.alarmed_episodes,
+        s.alarmed_collisions
     );
 }
 
@@ -222,14 +336,14 @@ fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
     let mut out = create(path)?;
     writeln!(
         out,
-        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin"
+        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,first_alarm"
     )?;
     for r in results {
         let outcome = serde_json::to_value(&r.outcome)?;
         let outcome = outcome.as_str().unwrap_or("unknown");
         writeln!(
             out,
-            "{},{},{},{},{},{},{:.4},{},{}",
+            "{},{},{},{},{},{},{:.4},{},{},{},{},{}",
             r.episode,
             r.seed,
             outcome,
@@ -238,7 +352,10 @@ fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
             r.faults,
             r.path_length,
             r.map_rejected_draws,
-            r.planner_margin
+            r.planner_margin,
+            r.lyapunov_alarms,
+            r.circle_alarms,
+            r.first_alarm.map_or(String::new(), |s| s.to_string())
         )?;
     }
     out.flush().with_context(|| format!("writing {}", path.display()))

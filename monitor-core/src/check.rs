@@ -1,0 +1,175 @@
+//! Runtime checks of the certificate, and the alarms they raise.
+//!
+//! A certified sink promises two things while the policy steers to it: V,
+//! taken with that sink, does not rise, and the robot stays inside the circle
+//! that was tested against the hazards. A fault in the loop (stale or noisy
+//! sensors, a late or weak actuator, a wrong model) can break either promise
+//! without any input being invalid. [`crate::Monitor::step`] therefore checks,
+//! before its line search, the certificate that the previous step's action
+//! relied on:
+//!
+//! - **Lyapunov rise** ([`Alarms::LYAPUNOV_RISE`]): with the sink of the
+//!   previous step, `V(sink − position, intrinsic)` now exceeds the reference
+//!   value by more than the tolerance `v_rise_bounds · b`, where `b` is the
+//!   model's V error bound ([`crate::Model::v_error_bound`]). The reference
+//!   is the previous step's value while V falls, as it should; otherwise it
+//!   is the lowest value since the sink was last certified (a held sink keeps
+//!   its certificate; the final waypoint is certified anew each time it wins
+//!   the search), so that a slow climb of a few hundredths per step, which
+//!   no one-step comparison would see, adds up to an alarm. Each int8 value
+//!   is within `b` of the `f32` network, so at `v_rise_bounds ≥ 2` an alarm
+//!   means the `f32` V rose too.
+//! - **Outside the certified circle** ([`Alarms::OUTSIDE_CIRCLE`]): the robot
+//!   is farther from the sink than the circle that the previous step tested
+//!   against the hazards, `max(r, d)` with `r` the table radius and `d` the
+//!   robot's distance then (see [`crate::geometry`]). The test is
+//!   `d_now² > max(r², d²)`, in squared distances, no square root. Outside
+//!   that circle the hazard test no longer covers the robot.
+//!
+//! # Fallback
+//! A step that raises an alarm returns [`crate::Status::Hold`] with the
+//! **zero action**; the sink and its certificate are kept, and no candidate is
+//! searched. The reference is kept too, so the fallback lasts until V is back
+//! within the tolerance of it and the robot back inside the circle; a robot
+//! that does not come back stays stopped, which is the safe end.
+//!
+//! The zero action is the one action every robot model has that does not
+//! drive: the sweeping robot stops at once (it integrates its action); the
+//! point and the car coast, and their joint damping slows them (the point's
+//! time constant is `m/d ≈ 0.52 s`, about 0.26 m of coasting from 0.5 m/s).
+//! A brake (thrust against the velocity) would stop the point sooner, but
+//! the monitor knows neither which observation is the velocity nor which
+//! actuator pushes, and the faults that trip the checks include a frozen
+//! velocity reading, so it does not guess.
+//!
+//! # When the checks are armed
+//! A step whose action steers the policy to its sink ([`crate::Status::Tracking`],
+//! or a hold that steers to its held sink) records the reference for the
+//! next one. A step with the zero action for another reason (a hold whose
+//! circle no longer clears, arrival) disarms the checks, since the zero action
+//! claims no decrease; so does a new path. A faulted step changes no state,
+//! the reference included: the step after it compares across the faulted
+//! periods.
+//!
+//! # Rounding
+//! The tolerance `v_rise_bounds · b` is one `f32` product, rounded to nearest
+//! (an infinite `v_rise_bounds` gives an infinite tolerance, also for
+//! `b = 0`); the rise is one `f32` difference; the squared distances follow
+//! [`crate::geometry::dist2`]. Every comparison is strict: an alarm needs a
+//! rise above the tolerance, or a distance beyond the circle.
+
+use core::ops::BitOr;
+
+use crate::error::ModelError;
+
+/// The checks that fired in one step, as a set of flags.
+///
+/// The empty set means no check fired (also when none was armed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Alarms(u8);
+
+impl Alarms {
+    /// No alarm.
+    pub const NONE: Self = Self(0);
+    /// V, with the previous step's sink, rose by more than the tolerance.
+    pub const LYAPUNOV_RISE: Self = Self(1);
+    /// The robot left the circle that the previous step tested against the hazards.
+    pub const OUTSIDE_CIRCLE: Self = Self(2);
+    /// Every defined flag.
+    pub const ALL: Self = Self(3);
+
+    /// The flags as bits: bit 0 [`Self::LYAPUNOV_RISE`], bit 1 [`Self::OUTSIDE_CIRCLE`].
+    pub const fn bits(self) -> u8 {
+        self.0
+    }
+
+    /// The set of the defined flags among `bits`; undefined bits are dropped.
+    pub const fn from_bits_truncate(bits: u8) -> Self {
+        Self(bits & Self::ALL.0)
+    }
+
+    /// Whether no flag is set.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// Whether every flag of `other` is set in `self`.
+    pub const fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// The flags of both.
+    pub const fn union(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+}
+
+impl BitOr for Alarms {
+    type Output = Self;
+
+    fn bitor(self, other: Self) -> Self {
+        self.union(other)
+    }
+}
+
+/// Which runtime checks run, and the Lyapunov tolerance.
+///
+/// # Examples
+/// ```
+/// use monitor_core::Checks;
+/// assert!(Checks::DEFAULT.validate().is_ok());
+/// assert!(Checks { v_rise_bounds: f32::NAN, ..Checks::DEFAULT }.validate().is_err());
+/// // Both checks off: the monitor decides as one without them.
+/// assert!(Checks::OFF.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Checks {
+    /// Tolerance of the Lyapunov check in multiples of the V error bound `b`:
+    /// an alarm needs `V_now − V_ref > v_rise_bounds · b`. At least 2 for
+    /// the alarm to mean that the `f32` V rose (each int8 value is within `b`
+    /// of it); `+∞` turns the check off. Not NaN, not negative.
+    pub v_rise_bounds: f32,
+    /// Whether the certified-circle check runs.
+    pub circle: bool,
+}
+
+impl Checks {
+    /// Both checks on, the Lyapunov tolerance at `2 b`: the smallest at which
+    /// an alarm means that the `f32` V rose. On the fault-free runs of the
+    /// shipped point and sweeping models it fires at most once in 100
+    /// episodes per level and costs no reach (`results/faults.md`); noisy
+    /// sensors need more, by the V change their noise causes.
+    pub const DEFAULT: Self = Self { v_rise_bounds: 2.0, circle: true };
+
+    /// Both checks off.
+    pub const OFF: Self = Self { v_rise_bounds: f32::INFINITY, circle: false };
+
+    /// Checks the tolerance.
+    ///
+    /// # Errors
+    /// [`ModelError::BadChecks`] for a NaN or negative `v_rise_bounds`.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.v_rise_bounds >= 0.0 { Ok(()) } else { Err(ModelError::BadChecks) }
+    }
+
+    /// The Lyapunov tolerance for a model whose V error bound is `error_bound`:
+    /// `v_rise_bounds · error_bound` rounded to nearest, `+∞` when
+    /// `v_rise_bounds` is infinite.
+    pub fn v_tolerance(&self, error_bound: f32) -> f32 {
+        if self.v_rise_bounds.is_finite() {
+            self.v_rise_bounds * error_bound
+        } else {
+            f32::INFINITY
+        }
+    }
+}
+
+impl Default for Checks {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
