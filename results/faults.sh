@@ -64,16 +64,16 @@ cell() {
   local robot=$1 level=$2 flags=$3 row
   # shellcheck disable=SC2086
   row="$("$bin" eval --robot "$robot" --level "$level" --episodes 100 --seed 0 $flags 2>/dev/null | tail -n 1)"
-  # | robot | level | episodes | seed | sv | reach | steps | timeouts | plan | map | hold | faults | wall | holds | V | circle | alarmed | alarmed coll |
-  IFS='|' read -r _ _ _ _ _ sv reach steps timeouts plan _ hold nfaults wall holds va ca ae ac _ <<< "$row"
+  # | robot | level | episodes | seed | sv | reach | steps | timeouts | plan | map | hold | faults | wall | holds | V | circle | frozen | alarmed | alarmed coll |
+  IFS='|' read -r _ _ _ _ _ sv reach steps timeouts plan _ hold nfaults wall holds va ca fa ae ac _ <<< "$row"
   local f fields=""
-  for f in "$sv" "$reach" "$steps" "$timeouts" "$plan" "$hold" "$holds" "$nfaults" "$va" "$ca" "$ae" "$ac" "$wall"; do
+  for f in "$sv" "$reach" "$steps" "$timeouts" "$plan" "$hold" "$holds" "$nfaults" "$va" "$ca" "$fa" "$ae" "$ac" "$wall"; do
     fields+="$(echo "$f" | xargs),"
   done
   echo "${fields}$(cut -d' ' -f1 /proc/loadavg)"
 }
 
-echo "robot,level,fault,checks,safety_violation,reach_rate,steps_to_reach,timeouts,plan_failures,hold_fraction,holds,faults,lyapunov_alarms,circle_alarms,alarmed_episodes,alarmed_collisions,wall_s,load" > "$out"
+echo "robot,level,fault,checks,safety_violation,reach_rate,steps_to_reach,timeouts,plan_failures,hold_fraction,holds,faults,lyapunov_alarms,circle_alarms,frozen_alarms,alarmed_episodes,alarmed_collisions,wall_s,load" > "$out"
 for robot in $robots; do
   for level in $levels; do
     while IFS='|' read -r name flags; do
@@ -91,7 +91,7 @@ done
 # The Lyapunov tolerance (multiples of b) against position noise and a
 # stuck intrinsic sensor, point robot.
 if [[ " $robots " == *" point "* && -z ${NO_TOLERANCE:-} ]]; then
-  echo "robot,level,fault,v_rise_bounds,safety_violation,reach_rate,steps_to_reach,timeouts,plan_failures,hold_fraction,holds,faults,lyapunov_alarms,circle_alarms,alarmed_episodes,alarmed_collisions,wall_s,load" > "$tolerance_out"
+  echo "robot,level,fault,v_rise_bounds,safety_violation,reach_rate,steps_to_reach,timeouts,plan_failures,hold_fraction,holds,faults,lyapunov_alarms,circle_alarms,frozen_alarms,alarmed_episodes,alarmed_collisions,wall_s,load" > "$tolerance_out"
   for level in $levels; do
     for fault in "position noise σ 0.05 m|--position-noise 0.05" "stuck intrinsic from 100|--stuck-at 100 --stuck-sensor intrinsic"; do
       IFS='|' read -r name flags <<< "$fault"

@@ -471,6 +471,18 @@ fn alarms_scene(model: &Model<'_>) -> SceneData {
     scene.steps.push(at([0.0, 0.0], risen, "the intrinsic observation raises V: alarm"));
     scene.steps.push(at([0.0, 0.0], risen, "unchanged: the fallback lasts"));
     scene.steps.push(at([0.0, 0.0], start, "the observation of the certificate again: no alarm"));
+    // The policy drives, the reading repeats: the alarm on the
+    // `frozen_steps`-th repeat, latched until the reading changes.
+    let repeats = usize::from(scene.checks.frozen_steps);
+    for k in 1..=repeats + 1 {
+        let note = match k.cmp(&repeats) {
+            std::cmp::Ordering::Less => "",
+            std::cmp::Ordering::Equal => "the reading repeated while the policy drove: alarm",
+            std::cmp::Ordering::Greater => "the same reading: the alarm is latched",
+        };
+        scene.steps.push(at([0.0, 0.0], start, note));
+    }
+    scene.steps.push(at([0.01, 0.0], start, "a new reading: no alarm"));
     scene
 }
 
@@ -656,10 +668,11 @@ fn render_scenes(scenes: &[SceneData]) -> String {
         .map(|s| {
             let upper = s.name.to_uppercase();
             format!(
-                "Scene {{ name: \"{}\", path: &{upper}_PATH, steps: &{upper}_STEPS, checks: Checks {{ v_rise_bounds: {}, circle: {} }} }}",
+                "Scene {{ name: \"{}\", path: &{upper}_PATH, steps: &{upper}_STEPS, checks: Checks {{ v_rise_bounds: {}, circle: {}, frozen_steps: {} }} }}",
                 s.name,
                 bits(s.checks.v_rise_bounds),
-                s.checks.circle
+                s.checks.circle,
+                s.checks.frozen_steps
             )
         })
         .collect();
@@ -716,6 +729,20 @@ fn generated_firmware_data_is_fresh() {
     let dir = root().join("firmware/src/generated");
     check_or_bless(&dir.join("model.rs"), &model);
     check_or_bless(&dir.join("scenes.rs"), &scenes);
+}
+
+#[test]
+fn the_alarms_scene_raises_each_alarm_and_clears_it() {
+    let scenes = scenes();
+    let arrays = point_model(&scenes);
+    let model = arrays.view();
+    let scene = alarms_scene(&model);
+    let outputs = run_scene(&model, &scene);
+    for flag in [Alarms::OUTSIDE_CIRCLE, Alarms::LYAPUNOV_RISE, Alarms::POSITION_FROZEN] {
+        assert!(outputs.iter().any(|o| o.telemetry.alarms.contains(flag)), "no {flag:?}");
+    }
+    let last = outputs.last().expect("steps");
+    assert!(last.telemetry.alarms.is_empty(), "{last:?}");
 }
 
 #[test]

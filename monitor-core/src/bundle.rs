@@ -7,7 +7,7 @@
 //! the postcard encoding of [`Bundle`] and the CRC-32/ISO-HDLC covers every
 //! byte before it. `docs/BUNDLE.md` gives the layout byte by byte. Every array
 //! is a postcard byte string read through [`crate::LeSlice`], so the file needs
-//! no alignment and [`decode`] copies nothing.
+//! no alignment and `decode` (feature `serde`) copies nothing.
 //!
 //! # Checks, in order
 //! 1. length, magic, version and CRC ([`check_frame`], without the `serde`

@@ -25,13 +25,27 @@
 //!   robot's distance then (see [`crate::geometry`]). The test is
 //!   `d_now² > max(r², d²)`, in squared distances, no square root. Outside
 //!   that circle the hazard test no longer covers the robot.
+//! - **Frozen position** ([`Alarms::POSITION_FROZEN`]): the position reading
+//!   has been bit-identical (both coordinates' `f32` bits) for
+//!   `frozen_steps` consecutive steps, each after a step whose action
+//!   steered the policy and was not zero. A stuck position sensor, or a driver that re-delivers its
+//!   last frame, satisfies both checks above: V and the distance are computed
+//!   from a robot that seems not to move, so they stay where they were, while
+//!   the real robot drives on. A robot that the policy drives moves, and a
+//!   real sensor's noise alone changes the low bits of its reading; a
+//!   bit-identical reading under a driving action is therefore a fault of the
+//!   sensing, not of the robot. A board whose sensor quantizes its reading
+//!   coarsely (a robot at rest, or creeping below one quantum per period,
+//!   repeats it) sets `frozen_steps` above the longest such run, or 0 (off).
 //!
 //! # Fallback
 //! A step that raises an alarm returns [`crate::Status::Hold`] with the
 //! **zero action**; the sink and its certificate are kept, and no candidate is
 //! searched. The reference is kept too, so the fallback lasts until V is back
-//! within the tolerance of it and the robot back inside the circle; a robot
-//! that does not come back stays stopped, which is the safe end.
+//! within the tolerance of it and the robot back inside the circle, and the
+//! frozen-position alarm until the reading changes; a robot that does not
+//! come back, or a sensor that stays frozen, keeps the robot stopped, which
+//! is the safe end.
 //!
 //! The zero action is the one action every robot model has that does not
 //! drive: the sweeping robot stops at once (it integrates its action); the
@@ -61,6 +75,7 @@
 use core::ops::BitOr;
 
 use crate::error::ModelError;
+use crate::geometry::Point;
 
 /// The checks that fired in one step, as a set of flags.
 ///
@@ -77,10 +92,13 @@ impl Alarms {
     pub const LYAPUNOV_RISE: Self = Self(1);
     /// The robot left the circle that the previous step tested against the hazards.
     pub const OUTSIDE_CIRCLE: Self = Self(2);
+    /// The position reading stayed bit-identical while the policy drove.
+    pub const POSITION_FROZEN: Self = Self(4);
     /// Every defined flag.
-    pub const ALL: Self = Self(3);
+    pub const ALL: Self = Self(7);
 
-    /// The flags as bits: bit 0 [`Self::LYAPUNOV_RISE`], bit 1 [`Self::OUTSIDE_CIRCLE`].
+    /// The flags as bits: bit 0 [`Self::LYAPUNOV_RISE`], bit 1
+    /// [`Self::OUTSIDE_CIRCLE`], bit 2 [`Self::POSITION_FROZEN`].
     pub const fn bits(self) -> u8 {
         self.0
     }
@@ -135,6 +153,9 @@ pub struct Checks {
     pub v_rise_bounds: f32,
     /// Whether the certified-circle check runs.
     pub circle: bool,
+    /// Consecutive steered steps with a bit-identical position reading that
+    /// raise the frozen-position alarm; 0 turns the check off.
+    pub frozen_steps: u16,
 }
 
 impl Checks {
@@ -143,10 +164,12 @@ impl Checks {
     /// shipped point and sweeping models it fires at most once in 100
     /// episodes per level and costs no reach (`results/faults.md`); noisy
     /// sensors need more, by the V change their noise causes.
-    pub const DEFAULT: Self = Self { v_rise_bounds: 2.0, circle: true };
+    /// The frozen-position check fires on the 5th repeated reading.
+    pub const DEFAULT: Self =
+        Self { v_rise_bounds: 2.0, circle: true, frozen_steps: FROZEN_STEPS_DEFAULT };
 
-    /// Both checks off.
-    pub const OFF: Self = Self { v_rise_bounds: f32::INFINITY, circle: false };
+    /// Every check off.
+    pub const OFF: Self = Self { v_rise_bounds: f32::INFINITY, circle: false, frozen_steps: 0 };
 
     /// Checks the tolerance.
     ///
@@ -165,6 +188,55 @@ impl Checks {
         } else {
             f32::INFINITY
         }
+    }
+}
+
+/// The default of [`Checks::frozen_steps`]: 0.1 s at the 50 Hz control
+/// rate of the shipped models. With noise-free readings, the clean runs of
+/// `results/faults.md` never repeat a reading under a driving action; a stuck
+/// sensor is caught within this many periods.
+const FROZEN_STEPS_DEFAULT: u16 = 5;
+
+/// The frozen-position check's state: the last reading, how many steps in a
+/// row repeated it after a step whose action drove the robot, and whether
+/// the alarm is latched (it lasts, under the zero action of the fallback,
+/// until the reading changes).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct FrozenPosition {
+    last: Option<(u32, u32)>,
+    run: u16,
+    latched: bool,
+    drove: bool,
+}
+
+impl FrozenPosition {
+    /// Records the reading of a step that did not fault; returns whether the
+    /// alarm stands, `after` being [`Checks::frozen_steps`].
+    pub(crate) fn observe(&mut self, position: &Point, after: u16) -> bool {
+        let bits = (position.x.to_bits(), position.y.to_bits());
+        if self.last != Some(bits) {
+            self.run = 0;
+            self.latched = false;
+        } else if self.drove {
+            self.run = self.run.saturating_add(1);
+        } else if !self.latched {
+            // A robot at rest repeats its reading legitimately.
+            self.run = 0;
+        }
+        self.last = Some(bits);
+        self.latched |= after > 0 && self.run >= after;
+        self.latched && after > 0
+    }
+
+    /// Records whether this step's action drove the robot: it steered the
+    /// policy and is not zero.
+    pub(crate) fn set_drove(&mut self, drove: bool) {
+        self.drove = drove;
+    }
+
+    /// Forgets the reading, as for a new path.
+    pub(crate) fn reset(&mut self) {
+        *self = Self::default();
     }
 }
 

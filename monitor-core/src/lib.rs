@@ -12,7 +12,8 @@
 //! Before the search it checks the certificate it relied on the step before
 //! ([`check`]): V, with the same sink, must not rise by more than a tolerance
 //! tied to the V error bound, and the robot must stay inside the circle that
-//! was tested against the hazards. A broken promise raises a flag in
+//! was tested against the hazards; and a position reading must not stay
+//! bit-identical while the policy drives. A broken promise raises a flag in
 //! [`Telemetry::alarms`] and the step falls back to [`Status::Hold`] with the
 //! zero action and the sink kept, instead of steering on.
 //!

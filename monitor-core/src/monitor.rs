@@ -18,7 +18,8 @@
 //! 3. **Checks.** With the sink certified, V is evaluated for it at this
 //!    input ([`Telemetry::v_held`]). When the previous step steered the policy
 //!    to this sink, a rise of V beyond the tolerance, or the robot outside the
-//!    circle that step tested against the hazards, raises an alarm
+//!    circle that step tested against the hazards, or a position reading
+//!    repeated bit for bit while the policy drove, raises an alarm
 //!    ([`crate::check`]); the step then returns [`Status::Hold`] with the
 //!    zero action, keeps the sink, and searches nothing.
 //! 4. **Line search.** Candidates lie `δ, 2δ, …, Kδ` metres further along the
@@ -49,7 +50,7 @@
 //! [`libm::roundf`], [`libm::sqrtf`] and [`libm::tanhf`], which are built from
 //! them) are used, in a fixed order, so every target computes the same bits.
 
-use crate::check::{Alarms, Checks};
+use crate::check::{Alarms, Checks, FrozenPosition};
 use crate::decision::{Action, Decision, Status, StepOutput, Telemetry};
 use crate::error::{FaultReason, ModelError};
 use crate::geometry::{Clearance, Point, dist2};
@@ -171,6 +172,7 @@ pub struct Monitor<'m, const P: usize, const K: usize, const W: usize> {
     checks: Checks,
     v_tolerance: f32,
     reference: Option<Reference>,
+    frozen: FrozenPosition,
     scratch: Scratch<W>,
 }
 
@@ -215,6 +217,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             checks: Checks::DEFAULT,
             v_tolerance: Checks::DEFAULT.v_tolerance(model.v_error_bound),
             reference: None,
+            frozen: FrozenPosition::default(),
             scratch: Scratch::default(),
         })
     }
@@ -246,6 +249,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         self.step = 0;
         self.held_for = 0;
         self.reference = None;
+        self.frozen.reset();
         Ok(())
     }
 
@@ -261,6 +265,22 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
 
     /// Runs one step. See the [module documentation](self) for the rules.
     ///
+    /// # Cost
+    /// At most `K + 1` V evaluations, `K·H` squared hazard distances and one
+    /// policy evaluation; no allocation, no recursion, no loop unbounded by
+    /// `K`, `H`, `P` or `W`. Measured for the point robot's shapes (V and
+    /// policy 14→64→64, `K = 49` all evaluated, `H = 128`, a certified sink),
+    /// by the commands of `docs/PERFORMANCE.md`:
+    ///
+    /// | target | instructions | time | stack |
+    /// |---|---|---|---|
+    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 923 666 | est. 1.11–1.33 M cycles, 6.6–7.9 ms at 168 MHz | 2 372 B painted, 2 400 B static bound |
+    /// | x86-64 AVX2 (`bash monitor-core/benches/instructions.sh`) | 164 259 | 16–21 µs (criterion, 2-core EPYC VM) | – |
+    ///
+    /// The instruction counts are exact and repeat run to run; the cycles
+    /// are an estimate from the Cortex-M4 manual's timings until calibrated
+    /// on a board (the firmware reads the DWT cycle counter for that).
+    ///
     /// # Panics
     /// Never.
     pub fn step(&mut self, input: &StepInput<'_>) -> StepOutput {
@@ -273,19 +293,20 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             }
         };
         let intrinsic = intrinsic.get(..self.model.intrinsic_dims()).unwrap_or(&[]);
+        let frozen = self.frozen.observe(&input.position, self.checks.frozen_steps);
         let goal = self.path.goal();
         let tol = self.model.geometry.goal_tolerance;
         if self.path.is_end(self.sink.cursor) && dist2(&input.position, &goal) <= tol * tol {
-            self.commit(None, Status::Reached, None);
+            self.commit(None, Status::Reached, None, false);
             return self.output(Status::Reached, None, Checked::NONE, Counters::default());
         }
         let mut partial = Partial::<W>::default();
         self.model.lyapunov.first_layer_partial(intrinsic, &mut partial);
-        let checked = self.runtime_checks(&input.position, &partial);
+        let checked = self.runtime_checks(&input.position, &partial, frozen);
         if !checked.alarms.is_empty() {
             // The reference stays: the fallback lasts until V and the
             // position are back within it.
-            self.commit(None, Status::Hold, self.reference);
+            self.commit(None, Status::Hold, self.reference, false);
             return self.output(Status::Hold, None, checked, Counters::default());
         }
         let hazard_count = u32::try_from(hazards.points.len()).unwrap_or(u32::MAX);
@@ -313,7 +334,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         };
         match action {
             Some(action) => {
-                self.commit(found.map(|f| f.sink), status, reference);
+                let drove = reference.is_some() && action.as_slice().iter().any(|&a| a != 0.0);
+                self.commit(found.map(|f| f.sink), status, reference, drove);
                 self.output_with(status, action, found.map(|f| f.v), checked, counters)
             }
             None => {
@@ -324,8 +346,9 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     }
 
     /// The runtime checks of the transition into this step ([`crate::check`]),
-    /// with `partial` the Lyapunov layer-0 sums of this step's intrinsic input.
-    fn runtime_checks(&mut self, position: &Point, partial: &Partial<W>) -> Checked {
+    /// with `partial` the Lyapunov layer-0 sums of this step's intrinsic input
+    /// and `frozen` whether the frozen-position alarm stands.
+    fn runtime_checks(&mut self, position: &Point, partial: &Partial<W>, frozen: bool) -> Checked {
         if self.sink.level.is_none() {
             return Checked::NONE;
         }
@@ -345,6 +368,9 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         }
         if self.checks.circle && dist2(position, &sink) > reference.circle2 {
             alarms = alarms | Alarms::OUTSIDE_CIRCLE;
+        }
+        if frozen {
+            alarms = alarms | Alarms::POSITION_FROZEN;
         }
         Checked { v_held, v_rise, alarms }
     }
@@ -483,14 +509,22 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     }
 
     /// Ends a step that did not fault: the new sink if any, the hold count,
-    /// and the checks' reference for the next step (`None` disarms them).
-    fn commit(&mut self, sink: Option<Sink>, status: Status, reference: Option<Reference>) {
+    /// the checks' reference for the next step (`None` disarms them), and
+    /// whether the action drove the robot.
+    fn commit(
+        &mut self,
+        sink: Option<Sink>,
+        status: Status,
+        reference: Option<Reference>,
+        drove: bool,
+    ) {
         self.step = self.step.saturating_add(1);
         if let Some(sink) = sink {
             self.sink = sink;
         }
         self.held_for = if status == Status::Hold { self.held_for.saturating_add(1) } else { 0 };
         self.reference = reference;
+        self.frozen.set_drove(drove);
     }
 
     fn output(

@@ -48,7 +48,7 @@ fn a_robot_pushed_out_of_its_certified_circle_stops_until_it_is_back() {
     let owned = model();
     let m = owned.view();
     // The Lyapunov check off, so that only the circle can fire.
-    let only_circle = Checks { v_rise_bounds: f32::INFINITY, circle: true };
+    let only_circle = Checks { v_rise_bounds: f32::INFINITY, circle: true, frozen_steps: 0 };
     let mut monitor = certified(&m, only_circle);
     let sink = monitor.sink();
     // Pushed sideways 0.25 m: beyond the radius 0.2 of the certificate.
@@ -91,6 +91,58 @@ fn a_rise_of_v_at_the_same_sink_stops_the_robot() {
     let out = step(&mut monitor, Point::new(0.1, 0.3), &[]);
     assert_eq!(out.telemetry.alarms, Alarms::LYAPUNOV_RISE | Alarms::OUTSIDE_CIRCLE);
     assert!(is_zero(&out));
+}
+
+/// Steps from `position` `n` times; returns the outputs' alarms.
+fn alarms_at(monitor: &mut TestMonitor<'_>, position: Point, n: usize) -> Vec<Alarms> {
+    (0..n).map(|_| step(monitor, position, &[]).telemetry.alarms).collect()
+}
+
+#[test]
+fn a_frozen_position_reading_stops_the_robot_until_it_changes() {
+    let owned = model();
+    let m = owned.view();
+    let frozen_steps = Checks::DEFAULT.frozen_steps;
+    assert!(frozen_steps > 1);
+    let mut monitor = certified(&m, Checks::DEFAULT);
+    // The policy drives, the reading repeats: V and the distance stay put,
+    // so only the repeated reading can tell. Repeats 1 … n − 1 pass.
+    let origin = Point::new(0.0, 0.0);
+    let quiet = alarms_at(&mut monitor, origin, usize::from(frozen_steps) - 1);
+    assert!(quiet.iter().all(|a| a.is_empty()), "{quiet:?}");
+    let sink = monitor.sink();
+    let out = step(&mut monitor, origin, &[]);
+    assert_eq!(out.telemetry.alarms, Alarms::POSITION_FROZEN, "{out:?}");
+    assert_eq!(out.decision.status, Status::Hold);
+    assert!(is_zero(&out));
+    assert_eq!(out.decision.sink, sink);
+    // Latched while the reading stays frozen, although the action is zero.
+    let held = alarms_at(&mut monitor, origin, 3);
+    assert!(held.iter().all(|&a| a == Alarms::POSITION_FROZEN), "{held:?}");
+    // A new reading clears it, and the monitor steers again.
+    let out = step(&mut monitor, Point::new(0.01, 0.0), &[]);
+    assert!(out.telemetry.alarms.is_empty(), "{out:?}");
+    assert_eq!(out.decision.status, Status::Tracking);
+}
+
+#[test]
+fn repeated_readings_raise_nothing_when_the_check_is_off_or_nothing_drives() {
+    let owned = model();
+    let m = owned.view();
+    let off = Checks { frozen_steps: 0, ..Checks::DEFAULT };
+    let mut monitor = certified(&m, off);
+    let alarms = alarms_at(&mut monitor, Point::new(0.0, 0.0), 20);
+    assert!(alarms.iter().all(|a| a.is_empty()), "{alarms:?}");
+    // Before any certificate the action is zero: a robot at rest repeats
+    // its reading legitimately.
+    let wall: Vec<Point> = (0..5).map(|i| Point::new(0.1 + 0.02 * i as f32, 0.0)).collect();
+    let mut monitor = TestMonitor::new(&m, SEARCH).unwrap();
+    monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 0.0)]).unwrap();
+    for _ in 0..20 {
+        let out = step(&mut monitor, Point::new(0.0, 0.0), &wall);
+        assert_eq!(out.decision.status, Status::Hold);
+        assert!(out.telemetry.alarms.is_empty() && is_zero(&out), "{out:?}");
+    }
 }
 
 #[test]

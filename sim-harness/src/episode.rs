@@ -90,6 +90,7 @@ pub fn run_episode(
         faults: 0,
         lyapunov_alarms: 0,
         circle_alarms: 0,
+        frozen_alarms: 0,
         first_alarm: None,
         path_length: 0.0,
         map_rejected_draws: 0,
@@ -174,6 +175,7 @@ fn run_loop(
         let alarms = out.telemetry.alarms;
         result.lyapunov_alarms += usize::from(alarms.contains(Alarms::LYAPUNOV_RISE));
         result.circle_alarms += usize::from(alarms.contains(Alarms::OUTSIDE_CIRCLE));
+        result.frozen_alarms += usize::from(alarms.contains(Alarms::POSITION_FROZEN));
         if !alarms.is_empty() && result.first_alarm.is_none() {
             result.first_alarm = Some(step);
         }

@@ -37,6 +37,8 @@ pub struct EpisodeResult {
     pub lyapunov_alarms: usize,
     /// Periods whose certified-circle check raised an alarm.
     pub circle_alarms: usize,
+    /// Periods whose frozen-position check raised an alarm.
+    pub frozen_alarms: usize,
     /// The first period with any alarm.
     pub first_alarm: Option<usize>,
     /// Length of the planned path, metres (0 without a path).
@@ -76,6 +78,8 @@ pub struct Summary {
     pub lyapunov_alarms: usize,
     /// Control periods with an outside-the-circle alarm.
     pub circle_alarms: usize,
+    /// Control periods with a frozen-position alarm.
+    pub frozen_alarms: usize,
     /// Episodes with at least one alarm.
     pub alarmed_episodes: usize,
     /// Episodes that ended in a collision after at least one alarm.
@@ -110,6 +114,7 @@ impl Summary {
             faults: results.iter().map(|r| r.faults).sum(),
             lyapunov_alarms: results.iter().map(|r| r.lyapunov_alarms).sum(),
             circle_alarms: results.iter().map(|r| r.circle_alarms).sum(),
+            frozen_alarms: results.iter().map(|r| r.frozen_alarms).sum(),
             alarmed_episodes: results.iter().filter(|r| r.first_alarm.is_some()).count(),
             alarmed_collisions: results
                 .iter()

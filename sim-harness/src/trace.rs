@@ -60,7 +60,8 @@ pub struct StepRecord {
     /// The action the monitor returned (the board may saturate it further).
     pub action: Vec<f32>,
     /// The monitor's alarms as bits (`monitor_core::Alarms`: 1 Lyapunov
-    /// rise, 2 outside the certified circle); 0, and left out, for none.
+    /// rise, 2 outside the certified circle, 4 frozen position); 0, and
+    /// left out, for none.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub alarms: u8,
 }

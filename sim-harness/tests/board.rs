@@ -1,6 +1,6 @@
 //! The board's imperfections, and the metrics over episodes.
 
-use monitor_core::{Point, Status};
+use monitor_core::{Checks, Point, Status};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sim_harness::analytic::{search_config, sweeping_model};
@@ -9,9 +9,18 @@ use sim_harness::metrics::{EpisodeResult, Outcome, Summary};
 use sim_harness::robot::{RobotKind, make_robot};
 
 fn board_run(hardware: Hardware, periods: usize) -> (Vec<[f64; 2]>, Vec<Status>) {
+    board_run_with(hardware, periods, Checks::DEFAULT)
+}
+
+fn board_run_with(
+    hardware: Hardware,
+    periods: usize,
+    checks: Checks,
+) -> (Vec<[f64; 2]>, Vec<Status>) {
     let arrays = sweeping_model(3.0).unwrap();
     let model = arrays.view();
     let mut monitor = BoardMonitor::new(&model, search_config(RobotKind::Sweeping)).unwrap();
+    monitor.set_checks(checks).unwrap();
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 0.0)]).unwrap();
     let mut robot = make_robot(RobotKind::Sweeping);
     robot.reset(&mut ChaCha8Rng::seed_from_u64(0), [0.0, 0.0]);
@@ -79,19 +88,27 @@ fn a_control_delay_shifts_the_motion_by_whole_periods() {
 }
 
 #[test]
-fn an_offset_and_a_stuck_position_mislead_the_monitor() {
+fn an_offset_misleads_the_monitor_and_a_stuck_position_stops_the_robot() {
     // Read 5 cm ahead: the monitor stops the robot 5 cm short of the goal.
     let offset = Hardware { position_offset: [0.05, 0.0], ..Hardware::default() };
     let (track, statuses) = board_run(offset, 400);
     assert_eq!(statuses.last(), Some(&Status::Reached));
     let end = track.last().unwrap();
     assert!(end[0] < 2.0 - 0.05 + 0.1 && end[0] > 1.8, "{end:?}");
-    // The position reading sticks at period 20: the robot drives on blind
-    // past the 2 m goal the monitor never sees it reach.
+    // The position reading sticks at period 20. Without the checks the robot
+    // drives on blind past the 2 m goal the monitor never sees it reach.
     let stuck = Stuck { sensor: StuckSensor::Position, from: 20 };
-    let (track, statuses) = board_run(Hardware { stuck: Some(stuck), ..Hardware::default() }, 400);
+    let stuck = Hardware { stuck: Some(stuck), ..Hardware::default() };
+    let (blind, statuses) = board_run_with(stuck, 400, Checks::OFF);
     assert!(!statuses.contains(&Status::Reached));
-    assert!(track.last().unwrap()[0] > 2.0, "{:?}", track.last());
+    assert!(blind.last().unwrap()[0] > 2.0, "{:?}", blind.last());
+    // With them the repeated reading stops it, for good, `frozen_steps`
+    // periods after the sensor froze.
+    let (stopped, statuses) = board_run(stuck, 400);
+    let alarm = 20 + usize::from(Checks::DEFAULT.frozen_steps);
+    assert!(statuses[..20].iter().all(|s| *s == Status::Tracking), "{statuses:?}");
+    assert!(statuses[alarm..].iter().all(|s| *s == Status::Hold), "{statuses:?}");
+    assert!(stopped[alarm..].iter().all(|p| *p == stopped[alarm]), "{:?}", stopped.last());
     // The sweeping robot has no other sensor: a stuck intrinsic changes nothing.
     let intrinsic = Stuck { sensor: StuckSensor::Intrinsic, from: 20 };
     let with = board_run(Hardware { stuck: Some(intrinsic), ..Hardware::default() }, 100);
@@ -109,6 +126,7 @@ fn summary_follows_the_paper() {
         faults: 0,
         lyapunov_alarms: 0,
         circle_alarms: 0,
+        frozen_alarms: 0,
         first_alarm: None,
         path_length: 1.0,
         map_rejected_draws: 0,

@@ -1140,7 +1140,7 @@ static ALARMS_PATH: [Point; 2] = [p(0x00000000, 0x00000000), p(0x40000000, 0x000
 
 static ALARMS_HAZARDS: [Point; 2] = [p(0x3f800000, 0x3fc00000), p(0x3fc00000, 0xbfcccccd)];
 
-static ALARMS_STEPS: [Step; 7] = [
+static ALARMS_STEPS: [Step; 14] = [
     // 0: a sink is certified
     Step {
         position: p(0x00000000, 0x00000000),
@@ -1204,6 +1204,65 @@ static ALARMS_STEPS: [Step; 7] = [
         ]),
         hazards: &ALARMS_HAZARDS,
     },
+    Step {
+        position: p(0x00000000, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
+    Step {
+        position: p(0x00000000, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
+    Step {
+        position: p(0x00000000, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
+    Step {
+        position: p(0x00000000, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
+    // 11: the reading repeated while the policy drove: alarm
+    Step {
+        position: p(0x00000000, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
+    // 12: the same reading: the alarm is latched
+    Step {
+        position: p(0x00000000, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
+    // 13: a new reading: no alarm
+    Step {
+        position: p(0x3c23d70a, 0x00000000),
+        intrinsic: obs([
+            0x3e4ccccd, 0x00000000, 0xbe81f666, 0xc01bcc09, 0xbfec9907, 0x3fc66602, 0x3fa4b986,
+            0x3f8f076d, 0xc011139b, 0x401e0182, 0xc0158ae9, 0xc0107775,
+        ]),
+        hazards: &ALARMS_HAZARDS,
+    },
 ];
 
 /// The scenes, replayed in order.
@@ -1212,30 +1271,38 @@ pub static SCENES: [Scene; 5] = [
         name: "track",
         path: &TRACK_PATH,
         steps: &TRACK_STEPS,
-        checks: Checks { v_rise_bounds: f32::from_bits(0x7f800000), circle: false },
+        checks: Checks {
+            v_rise_bounds: f32::from_bits(0x7f800000),
+            circle: false,
+            frozen_steps: 0,
+        },
     },
     Scene {
         name: "faults",
         path: &FAULTS_PATH,
         steps: &FAULTS_STEPS,
-        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true },
+        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true, frozen_steps: 5 },
     },
     Scene {
         name: "hold",
         path: &HOLD_PATH,
         steps: &HOLD_STEPS,
-        checks: Checks { v_rise_bounds: f32::from_bits(0x7f800000), circle: false },
+        checks: Checks {
+            v_rise_bounds: f32::from_bits(0x7f800000),
+            circle: false,
+            frozen_steps: 0,
+        },
     },
     Scene {
         name: "worst",
         path: &WORST_PATH,
         steps: &WORST_STEPS,
-        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true },
+        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true, frozen_steps: 5 },
     },
     Scene {
         name: "alarms",
         path: &ALARMS_PATH,
         steps: &ALARMS_STEPS,
-        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true },
+        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true, frozen_steps: 5 },
     },
 ];

@@ -192,6 +192,12 @@ impl<'m> Expect<'m> {
         if d.radius.to_bits() != radius(d.level).to_bits() {
             return Err(format!("radius {} is not the table radius of {:?}", d.radius, d.level));
         }
+        let alarms = out.telemetry.alarms;
+        if !alarms.is_empty() && (d.status != Status::Hold || !zero || !held || d.level.is_none()) {
+            return Err(format!(
+                "alarm {alarms:?} but no zero-action hold of a certified sink: {d:?}"
+            ));
+        }
         let clears = || self.circle_clears(&d.sink, d.radius, &input.position, input.hazards);
         match d.status {
             Status::Tracking if d.level.is_none() => Err("tracking without a certificate".into()),

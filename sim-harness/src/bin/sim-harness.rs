@@ -108,7 +108,7 @@ struct EvalArgs {
     #[arg(long, value_parser = offset, allow_hyphen_values = true)]
     position_offset: Option<[f64; 2]>,
     /// Turn the monitor's runtime checks of the certificate off.
-    #[arg(long, conflicts_with_all = ["v_rise_bounds", "no_circle_check"])]
+    #[arg(long, conflicts_with_all = ["v_rise_bounds", "no_circle_check", "frozen_steps"])]
     no_checks: bool,
     /// Tolerance of the Lyapunov check, in multiples of the model's V error
     /// bound (`inf` turns that check off) [default: monitor-core's].
@@ -117,6 +117,10 @@ struct EvalArgs {
     /// Turn the certified-circle check off.
     #[arg(long)]
     no_circle_check: bool,
+    /// Repeated position readings under a driving action that raise the
+    /// frozen-position alarm (0 turns that check off) [default: monitor-core's].
+    #[arg(long)]
+    frozen_steps: Option<u16>,
     /// Worker threads (0: one per core). Results do not depend on it.
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -235,6 +239,7 @@ fn checks(args: &EvalArgs) -> Result<Checks> {
         Checks {
             v_rise_bounds: args.v_rise_bounds.unwrap_or(Checks::DEFAULT.v_rise_bounds),
             circle: !args.no_circle_check,
+            frozen_steps: args.frozen_steps.unwrap_or(Checks::DEFAULT.frozen_steps),
         }
     };
     checks.validate().context("--v-rise-bounds")?;
@@ -297,11 +302,11 @@ fn load_map(path: &Path, robot: RobotKind) -> Result<Map> {
 
 fn print_summary(args: &EvalArgs, s: &Summary, wall: f64) {
     println!(
-        "| robot | level | episodes | seed | safety violation | reach rate | steps to reach | timeouts | plan failures | map failures | hold fraction | faults | wall s | holds | V-rise alarms | circle alarms | alarmed episodes | alarmed collisions |"
+        "| robot | level | episodes | seed | safety violation | reach rate | steps to reach | timeouts | plan failures | map failures | hold fraction | faults | wall s | holds | V-rise alarms | circle alarms | frozen alarms | alarmed episodes | alarmed collisions |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     println!(
-        "| {} | {} | {} | {} | {:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {} | {:.3} | {} | {:.1} | {} | {} | {} | {} | {} |",
+        "| {} | {} | {} | {} | {:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {} | {:.3} | {} | {:.1} | {} | {} | {} | {} | {} | {} |",
         args.robot,
         args.level,
         s.episodes,
@@ -319,6 +324,7 @@ fn print_summary(args: &EvalArgs, s: &Summary, wall: f64) {
         s.holds,
         s.lyapunov_alarms,
         s.circle_alarms,
+        s.frozen_alarms,
         s.alarmed_episodes,
         s.alarmed_collisions
     );
@@ -336,14 +342,14 @@ fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
     let mut out = create(path)?;
     writeln!(
         out,
-        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,first_alarm"
+        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,frozen_alarms,first_alarm"
     )?;
     for r in results {
         let outcome = serde_json::to_value(&r.outcome)?;
         let outcome = outcome.as_str().unwrap_or("unknown");
         writeln!(
             out,
-            "{},{},{},{},{},{},{:.4},{},{},{},{},{}",
+            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{}",
             r.episode,
             r.seed,
             outcome,
@@ -355,6 +361,7 @@ fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
             r.planner_margin,
             r.lyapunov_alarms,
             r.circle_alarms,
+            r.frozen_alarms,
             r.first_alarm.map_or(String::new(), |s| s.to_string())
         )?;
     }
