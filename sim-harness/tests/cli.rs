@@ -49,6 +49,10 @@ fn bad_fault_values_fail_clearly() {
         (&["--stuck-sensor", "position"], "--stuck-at"),
         (&["--v-rise-bounds", "-1"], "non-negative"),
         (&["--no-checks", "--v-rise-bounds", "4"], "cannot be used with"),
+        (&["--no-checks", "--frozen-steps", "3"], "cannot be used with"),
+        (&["--frozen-steps", "-1"], "--frozen-steps"),
+        (&["--safety-margin", "-0.1"], "finite and non-negative"),
+        (&["--safety-margin", "inf"], "finite and non-negative"),
     ];
     for (flags, message) in cases {
         let mut args = vec!["eval", "--robot", "sweeping", "--episodes", "1"];

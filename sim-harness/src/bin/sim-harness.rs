@@ -119,8 +119,13 @@ struct EvalArgs {
     no_circle_check: bool,
     /// Repeated position readings under a driving action that raise the
     /// frozen-position alarm (0 turns that check off) [default: monitor-core's].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     frozen_steps: Option<u16>,
+    /// Clearance every certified circle keeps from the hazards beyond robot
+    /// and hazard radius, metres, in place of the model's: the bound of a
+    /// position error that no check can see (an offset) [default: the model's].
+    #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
+    safety_margin: Option<f64>,
     /// Worker threads (0: one per core). Results do not depend on it.
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -262,7 +267,11 @@ fn eval(args: &EvalArgs) -> Result<()> {
     let path = args.model.clone().unwrap_or_else(|| shipped::default_bundle(args.robot));
     let bundle = shipped::load(&path, args.robot, half_extent)
         .with_context(|| format!("loading the model for the {} robot", args.robot))?;
-    let model = bundle.arrays.view();
+    let mut model = bundle.arrays.view();
+    if let Some(margin) = args.safety_margin {
+        model.geometry.safety_margin = margin as f32;
+        model.validate().context("--safety-margin")?;
+    }
     let config = EpisodeConfig {
         map,
         robot: args.robot,
