@@ -4,7 +4,7 @@
 # recorded scenario on QEMU's Cortex-M4F and checks
 #   - the decisions against firmware/expected/replay.run (the golden QEMU output),
 #   - the host's decisions against QEMU's, byte for byte (tests/firmware_bit_exact.rs),
-#   - that the generated model and scenario are fresh (tests/firmware_codegen.rs),
+#   - that the generated scenario is fresh (tests/firmware_codegen.rs),
 #   - flash/RAM against firmware/expected/size.txt (fails on >5% growth),
 #   - that no panic symbol is reachable from the step,
 #   - that nothing allocates: no `#[global_allocator]` or `extern crate alloc`

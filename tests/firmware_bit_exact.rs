@@ -12,7 +12,7 @@
 //! `BLESS=1 cargo test --test firmware_bit_exact` (QEMU required).
 
 #[allow(dead_code)]
-#[path = "../firmware/src/generated/model.rs"]
+#[path = "../models/point.rs"]
 mod model;
 #[allow(dead_code)]
 #[path = "../firmware/src/scenario.rs"]

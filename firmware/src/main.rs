@@ -1,6 +1,10 @@
 //! monitor-core on a Cortex-M4F: replays the recorded scenario of
-//! [`scenes`] through the generated [`model`] and prints every decision over
-//! semihosting, in the format of [`scenario`].
+//! [`scenes`] through the shipped point [`model`] and prints every decision
+//! over semihosting, in the format of [`scenario`].
+//!
+//! The model is `models/point.rs` as codegen writes it from
+//! `models/point.mfnl`, the file a user flashes, so the numbers measured here
+//! are those of the trained model.
 //!
 //! Runs on QEMU's `mps2-an386` (`firmware/run-qemu.sh`) and, unchanged except
 //! for `memory.x`, on a real Cortex-M4F board with a debugger attached.
@@ -20,7 +24,7 @@
 #![no_std]
 #![no_main]
 
-#[path = "generated/model.rs"]
+#[path = "../../models/point.rs"]
 mod model;
 mod scenario;
 #[path = "generated/scenes.rs"]
@@ -34,6 +38,10 @@ use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
 use cortex_m_semihosting::hio;
 use monitor_core::{StepInput, StepOutput};
 use scenario::{FwMonitor, Line, Probe};
+
+// The scenario's observation width is the model's, goal vector aside.
+const _: () =
+    assert!(model::OBSERVATION.len() == monitor_core::qmlp::GOAL_DIMS + scenario::INTRINSIC);
 
 /// Start of a measured window. Never inlined, so its address is a marker.
 #[unsafe(no_mangle)]
@@ -168,6 +176,15 @@ fn calibration_windows(fw: &mut Firmware) {
     fw.window = 2;
 }
 
+/// Which model the measurements are of: its robot and training run.
+fn model_line(fw: &mut Firmware) {
+    let trained = &model::PROVENANCE;
+    let mut line = Line::new();
+    line.text("model ").text(model::ROBOT).text(" commit=").text(trained.commit);
+    line.text(" by=").text(trained.created_by);
+    fw.note(&mut line);
+}
+
 #[entry]
 fn main() -> ! {
     if let Some(mut p) = Peripherals::take() {
@@ -176,6 +193,7 @@ fn main() -> ! {
     }
     let mut fw = Firmware { out: hio::hstdout().ok(), window: 0, stack_max: 0 };
     fw.write(b"# mfnlc-firmware: monitor-core replay on Cortex-M4F\n");
+    model_line(&mut fw);
     calibration_windows(&mut fw);
     scenario::replay(&model::MODEL, scenes::SEARCH, &scenes::SCENES, &mut fw);
     let mut line = Line::new();
