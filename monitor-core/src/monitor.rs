@@ -269,12 +269,14 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     /// At most `K + 1` V evaluations, `K·H` squared hazard distances and one
     /// policy evaluation; no allocation, no recursion, no loop unbounded by
     /// `K`, `H`, `P` or `W`. Measured for the point robot's shapes (V and
-    /// policy 14→64→64, `K = 49` all evaluated, `H = 128`, a certified sink),
-    /// by the commands of `docs/PERFORMANCE.md`:
+    /// policy 14→64→64, `K = 49` all evaluated, `H = 128`, a certified sink,
+    /// the safe candidate last), by the commands of `docs/PERFORMANCE.md`, on
+    /// the shipped point model (Cortex-M4F) and a random one of its shapes
+    /// (x86-64):
     ///
     /// | target | instructions | time | stack |
     /// |---|---|---|---|
-    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 923 666 | est. 1.11–1.33 M cycles, 6.6–7.9 ms at 168 MHz | 2 372 B painted, 2 400 B static bound |
+    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 922 301 | est. 1.11–1.33 M cycles, 6.6–7.9 ms at 168 MHz | 2 372 B painted, 2 400 B static bound |
     /// | x86-64 AVX2 (`bash monitor-core/benches/instructions.sh`) | 164 259 | 16–21 µs (criterion, 2-core EPYC VM) | – |
     ///
     /// The instruction counts are exact and repeat run to run; the cycles
