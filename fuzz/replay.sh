@@ -7,6 +7,12 @@
 set -euo pipefail
 fuzz="$(cd "$(dirname "$0")" && pwd)"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$fuzz/target}"
+# libfuzzer-sys compiles libFuzzer, which is C++.
+if ! command -v c++ >/dev/null; then
+  [[ "$(id -u)" -eq 0 ]] || { echo "a C++ compiler is missing and installing one needs root" >&2; exit 1; }
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends g++ >/dev/null
+fi
 cargo build --manifest-path "$fuzz/Cargo.toml" --release --bins
 crashes="$(mktemp -d)"
 trap 'rm -rf "$crashes"' EXIT
