@@ -44,6 +44,17 @@
 //! stops once a safe candidate carries the table's largest radius, since no
 //! nearer one could win the tie.
 //!
+//! # Candidates evaluated in pairs
+//! When a candidate needs V and the next one would need it too against the
+//! same best radius, both are evaluated in one pass over the weights
+//! ([`crate::QMlp::eval_pair_with_partial`], bit-identical to two
+//! evaluations). The next candidate's V is used only if that candidate is
+//! still worth evaluating once the first is decided, and
+//! [`Telemetry::v_evaluations`] counts it only then: every decision and every
+//! telemetry field equals the one-by-one search. A step whose search stops
+//! after the first of a pair has computed one V more than it counts, never
+//! more than `K` in the search.
+//!
 //! # Determinism
 //! Only integer arithmetic and IEEE `f32` basic operations (plus
 //! [`libm::roundf`], [`libm::sqrtf`] and [`libm::tanhf`], which are built from
@@ -132,6 +143,18 @@ impl Counters {
     }
 }
 
+/// A candidate sink, measured: what its certificate needs besides V.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    cursor: Cursor,
+    point: Point,
+    goal: [i8; GOAL_DIMS],
+    /// Squared distance from the position.
+    reach2: f32,
+    /// Squared distance to the nearest hazard.
+    nearest2: f32,
+}
+
 /// A certified candidate.
 #[derive(Debug, Clone, Copy)]
 struct Found {
@@ -171,7 +194,8 @@ pub struct Monitor<'m, const P: usize, const K: usize, const W: usize> {
     checks: Checks,
     v_tolerance: f32,
     reference: Option<Reference>,
-    scratch: Scratch<W>,
+    /// Two, for the candidates evaluated in pairs ([`crate::QMlp::eval_pair_with_partial`]).
+    scratch: [Scratch<W>; 2],
 }
 
 impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
@@ -215,7 +239,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             checks: Checks::DEFAULT,
             v_tolerance: Checks::DEFAULT.v_tolerance(model.v_error_bound),
             reference: None,
-            scratch: Scratch::default(),
+            scratch: Default::default(),
         })
     }
 
@@ -332,7 +356,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         let sink = self.sink();
         let v_held = self.goal_input(&sink, position).map(|goal| {
             let mut v = [0.0f32; 1];
-            self.model.lyapunov.eval_with_partial(partial, goal, &mut self.scratch, &mut v);
+            let [scratch, _] = &mut self.scratch;
+            self.model.lyapunov.eval_with_partial(partial, goal, scratch, &mut v);
             v[0]
         });
         let Some(reference) = self.reference else {
@@ -388,25 +413,39 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         partial: &Partial<W>,
         counters: &mut Counters,
     ) -> Option<Found> {
-        let mut candidates: heapless::Vec<Cursor, K> = heapless::Vec::new();
-        let mut cursor = self.sink.cursor;
-        let limit = usize::from(self.config.candidates);
-        // From the end of the path, the end itself is the one candidate.
-        while candidates.len() < limit {
-            cursor = self.path.advance(cursor, self.config.step);
-            if candidates.push(cursor).is_err() || self.path.is_end(cursor) {
-                break;
-            }
-        }
+        let candidates = self.cursors();
         counters.candidates = candidates.len() as u16;
         let max_radius = self.model.table.max_radius();
         let mut best: Option<Found> = None;
-        for &cursor in candidates.iter().rev() {
-            let to_beat = best.map(|b| b.radius);
-            let Some(found) = self.certify(input, hazards, cursor, partial, to_beat, counters)
-            else {
-                continue;
+        let mut order = candidates.iter().rev();
+        // The next candidate, already measured, with its V when it was
+        // evaluated beside the previous one.
+        let mut ahead: Option<(Candidate, Option<f32>)> = None;
+        loop {
+            let (candidate, early_v) = match ahead.take() {
+                Some(next) => next,
+                None => {
+                    let Some(&cursor) = order.next() else { break };
+                    let Some(candidate) = self.candidate(input, hazards, cursor) else { continue };
+                    (candidate, None)
+                }
             };
+            counters.scanned = counters.scanned.saturating_add(1);
+            let to_beat = best.map(|b| b.radius);
+            if !self.viable(&candidate, to_beat) {
+                continue;
+            }
+            let v = match early_v {
+                Some(v) => v,
+                None => {
+                    let next = order.next().and_then(|&c| self.candidate(input, hazards, c));
+                    let (v, later) = self.lyapunov(partial, &candidate, next, to_beat);
+                    ahead = later;
+                    v
+                }
+            };
+            counters.v_evaluations = counters.v_evaluations.saturating_add(1);
+            let Some(found) = self.certify(&candidate, v) else { continue };
             if best.is_none_or(|b| found.radius > b.radius) {
                 best = Some(found);
             }
@@ -417,37 +456,84 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         best
     }
 
-    /// The certificate of the candidate at `cursor`, if it is safe and could
-    /// beat the radius `to_beat` of the best candidate so far.
-    fn certify(
-        &mut self,
+    /// The candidates of this step, from the held sink along the path.
+    fn cursors(&self) -> heapless::Vec<Cursor, K> {
+        let mut candidates = heapless::Vec::new();
+        let mut cursor = self.sink.cursor;
+        let limit = usize::from(self.config.candidates);
+        // From the end of the path, the end itself is the one candidate.
+        while candidates.len() < limit {
+            cursor = self.path.advance(cursor, self.config.step);
+            if candidates.push(cursor).is_err() || self.path.is_end(cursor) {
+                break;
+            }
+        }
+        candidates
+    }
+
+    /// The candidate at `cursor`, measured, if its goal vector is in range.
+    fn candidate(
+        &self,
         input: &StepInput<'_>,
         hazards: HazardScan<'_>,
         cursor: Cursor,
-        partial: &Partial<W>,
-        to_beat: Option<f32>,
-        counters: &mut Counters,
-    ) -> Option<Found> {
+    ) -> Option<Candidate> {
         let point = self.path.point_at(cursor);
         let goal = self.goal_input(&point, &input.position)?;
         let reach2 = dist2(&input.position, &point);
         let nearest2 = hazards.nearest_dist2(&point);
-        counters.scanned = counters.scanned.saturating_add(1);
+        Some(Candidate { cursor, point, goal, reach2, nearest2 })
+    }
+
+    /// Whether `candidate` clears the hazards with its reach and could beat
+    /// the radius `to_beat` of the best candidate so far: only then is its V
+    /// needed.
+    fn viable(&self, candidate: &Candidate, to_beat: Option<f32>) -> bool {
         let clear = &self.clearance;
         // A winner needs a radius above `to_beat`, which then fails too.
-        let could_win = to_beat.is_none_or(|r| clear.radius_clear(nearest2, r));
-        if !clear.reach_clear(nearest2, reach2) || !could_win {
+        let could_win = to_beat.is_none_or(|r| clear.radius_clear(candidate.nearest2, r));
+        clear.reach_clear(candidate.nearest2, candidate.reach2) && could_win
+    }
+
+    /// V of the viable `candidate`, and what the search takes up next: the
+    /// next candidate `next`, with its V when it is viable against the same
+    /// `to_beat` and both were evaluated in one pass over the weights. The
+    /// search uses that V only if `next` is still viable once `candidate` is
+    /// decided, and counts it only then, so every decision and counter equals
+    /// a one-by-one search.
+    fn lyapunov(
+        &mut self,
+        partial: &Partial<W>,
+        candidate: &Candidate,
+        next: Option<Candidate>,
+        to_beat: Option<f32>,
+    ) -> (f32, Option<(Candidate, Option<f32>)>) {
+        let lyapunov = &self.model.lyapunov;
+        let (mut v, mut v_next) = ([0.0f32; 1], [0.0f32; 1]);
+        match next {
+            Some(next) if self.viable(&next, to_beat) => {
+                let goals = [candidate.goal, next.goal];
+                let out = [v.as_mut_slice(), v_next.as_mut_slice()];
+                lyapunov.eval_pair_with_partial(partial, goals, &mut self.scratch, out);
+                (v[0], Some((next, Some(v_next[0]))))
+            }
+            _ => {
+                let [scratch, _] = &mut self.scratch;
+                lyapunov.eval_with_partial(partial, candidate.goal, scratch, &mut v);
+                (v[0], next.map(|next| (next, None)))
+            }
+        }
+    }
+
+    /// The certificate of the viable `candidate` whose Lyapunov value is `v`,
+    /// if its table radius clears the hazards.
+    fn certify(&self, candidate: &Candidate, v: f32) -> Option<Found> {
+        let level = self.model.table.lookup(v, self.model.v_error_bound)?;
+        if !self.clearance.radius_clear(candidate.nearest2, level.radius) {
             return None;
         }
-        let mut v = [0.0f32; 1];
-        self.model.lyapunov.eval_with_partial(partial, goal, &mut self.scratch, &mut v);
-        counters.v_evaluations = counters.v_evaluations.saturating_add(1);
-        let level = self.model.table.lookup(v[0], self.model.v_error_bound)?;
-        if !clear.radius_clear(nearest2, level.radius) {
-            return None;
-        }
-        let sink = Sink { cursor, level: Some(level.index) };
-        Some(Found { sink, point, radius: level.radius, v: v[0] })
+        let sink = Sink { cursor: candidate.cursor, level: Some(level.index) };
+        Some(Found { sink, point: candidate.point, radius: level.radius, v })
     }
 
     /// Whether the held sink carries a certificate whose circle, with the reach
@@ -475,7 +561,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         let policy = &self.model.policy;
         policy.first_layer_partial(intrinsic, &mut partial);
         let mut action = Action::zero(self.model.action_dims());
-        policy.eval_with_partial(&partial, goal, &mut self.scratch, action.as_mut_slice());
+        let [scratch, _] = &mut self.scratch;
+        policy.eval_with_partial(&partial, goal, scratch, action.as_mut_slice());
         for a in action.as_mut_slice() {
             *a = libm::tanhf(*a).clamp(-1.0, 1.0);
         }

@@ -24,7 +24,7 @@
 //! sums in [`crate::kernel`] never wrap.
 
 use crate::error::ModelError;
-use crate::kernel::{dot_i8, matvec_i8, pair_mac};
+use crate::kernel::{dot_i8, matvec_i8, matvec2_i8, pair_mac};
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
 
@@ -133,6 +133,12 @@ impl<const W: usize> Partial<W> {
     }
 }
 
+/// Whether [`QLayer::emit_pair`] requantizes both evaluations in one loop
+/// over the channels. On 32-bit microcontrollers the shared loads of each
+/// multiplier and shift win (11 instructions per channel on Cortex-M4
+/// against 23); on 64-bit targets one loop per evaluation costs less.
+const PAIR_REQUANT: bool = cfg!(target_pointer_width = "32");
+
 /// Two `i8` as the `i16` halves of a word, `lo` in bits 0..16.
 #[inline]
 pub(crate) fn pack_pair(lo: i8, hi: i8) -> u32 {
@@ -207,22 +213,68 @@ impl<'a> QMlp<'a> {
         out: &mut [f32],
     ) {
         let Some((first, rest)) = self.layers.split_first() else { return };
+        scratch.first_sums(first, partial, goal);
+        first.emit(&scratch.acc, &mut scratch.front, out);
+        for (index, layer) in rest.iter().enumerate() {
+            let (src, dst, acc) = scratch.layer(index, layer);
+            matvec_i8(layer.weights.bytes(), usize::from(layer.inputs), src, acc);
+            layer.emit(acc, dst, out);
+        }
+    }
+
+    /// [`QMlp::eval_with_partial`] on two goal inputs at once, each with its
+    /// own scratch and outputs: every weight matrix is read once for both
+    /// ([`crate::kernel::matvec2_i8`]).
+    ///
+    /// Bit-identical to the two evaluations one after the other.
+    pub fn eval_pair_with_partial<const W: usize>(
+        &self,
+        partial: &Partial<W>,
+        goals: [[i8; GOAL_DIMS]; 2],
+        scratch: &mut [Scratch<W>; 2],
+        out: [&mut [f32]; 2],
+    ) {
+        let Some((first, rest)) = self.layers.split_first() else { return };
+        let ([s0, s1], [out0, out1]) = (scratch, out);
+        let [g0, g1] = goals.map(|g| pack_pair(g[0], g[1]));
+        let shared = partial.sums.iter().zip(&partial.goal_weights);
+        let accs = s0.acc.iter_mut().zip(s1.acc.iter_mut());
+        for ((a0, a1), (&sum, &w)) in accs.zip(shared).take(usize::from(first.outputs)) {
+            *a0 = pair_mac(sum, w, g0);
+            *a1 = pair_mac(sum, w, g1);
+        }
+        first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
+        for (index, layer) in rest.iter().enumerate() {
+            let ((src0, dst0, acc0), (src1, dst1, acc1)) =
+                (s0.layer(index, layer), s1.layer(index, layer));
+            let n = usize::from(layer.inputs);
+            matvec2_i8(layer.weights.bytes(), n, [src0, src1], [&mut *acc0, &mut *acc1]);
+            layer.emit_pair([acc0, acc1], [dst0, dst1], [out0, out1]);
+        }
+    }
+}
+
+impl<const W: usize> Scratch<W> {
+    /// Layer 0's accumulators from the shared `partial` and the goal input.
+    #[inline]
+    fn first_sums(&mut self, first: &QLayer<'_>, partial: &Partial<W>, goal: [i8; GOAL_DIMS]) {
         let g = pack_pair(goal[0], goal[1]);
         let shared = partial.sums.iter().zip(&partial.goal_weights);
-        for (a, (&sum, &w)) in scratch.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
+        for (a, (&sum, &w)) in self.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
             *a = pair_mac(sum, w, g);
         }
-        let Scratch { front, back, acc } = scratch;
-        first.emit(acc, front, out);
-        let (mut src, mut dst) = (front, back);
-        for layer in rest {
-            for (a, b) in acc.iter_mut().zip(layer.bias.iter()) {
-                *a = b;
-            }
-            matvec_i8(layer.weights.bytes(), usize::from(layer.inputs), src.as_slice(), acc);
-            layer.emit(acc, dst, out);
-            core::mem::swap(&mut src, &mut dst);
+    }
+
+    /// Hidden layer `index + 1`'s input activations, output activations and
+    /// accumulators, the accumulators set to its biases. The two activation
+    /// buffers alternate: layer 0 writes `front`.
+    #[inline]
+    fn layer(&mut self, index: usize, layer: &QLayer<'_>) -> (&[i8], &mut [i8], &mut [i32]) {
+        for (a, b) in self.acc.iter_mut().zip(layer.bias.iter()) {
+            *a = b;
         }
+        let Self { front, back, acc } = self;
+        if index.is_multiple_of(2) { (front, back, acc) } else { (back, front, acc) }
     }
 }
 
@@ -254,6 +306,26 @@ impl QLayer<'_> {
                 for (o, (y, &a)) in out.iter_mut().zip(acc).take(m).enumerate() {
                     *y = a as f32 * self.dequant_scale(o);
                 }
+            }
+        }
+    }
+
+    /// [`QLayer::emit`] of two evaluations; a per-channel requantization
+    /// reads each channel's multiplier and shift once for both.
+    #[inline]
+    fn emit_pair(&self, acc: [&[i32]; 2], hidden: [&mut [i8]; 2], out: [&mut [f32]; 2]) {
+        let ([acc0, acc1], [hidden0, hidden1], [out0, out1]) = (acc, hidden, out);
+        match self.output {
+            LayerOutput::Requantize { multiplier, shift, .. }
+                if PAIR_REQUANT && (multiplier.len(), shift.len()) != (1, 1) =>
+            {
+                let m = usize::from(self.outputs);
+                let acc = [acc0.get(..m).unwrap_or(acc0), acc1.get(..m).unwrap_or(acc1)];
+                requantize_pair(acc, multiplier.bytes(), shift.bytes(), [hidden0, hidden1]);
+            }
+            _ => {
+                self.emit(acc0, hidden0, out0);
+                self.emit(acc1, hidden1, out1);
             }
         }
     }
@@ -313,7 +385,57 @@ impl QLayer<'_> {
     }
 }
 
+/// [`relu_requantize`] of two evaluations' accumulators, each with its
+/// channel's little-endian `i32` multiplier and shift, read once for both.
+/// The slices are cut to one length first, so that the loop carries a
+/// single bound.
+#[inline(never)]
+fn requantize_pair(acc: [&[i32]; 2], multiplier: &[u8], shift: &[u8], hidden: [&mut [i8]; 2]) {
+    let multiplier = multiplier.as_chunks::<4>().0;
+    let ([acc0, acc1], [hidden0, hidden1]) = (acc, hidden);
+    let len = acc0.len().min(acc1.len()).min(multiplier.len()).min(shift.len());
+    let len = len.min(hidden0.len()).min(hidden1.len());
+    let (Some(acc0), Some(acc1), Some(multiplier), Some(shift)) =
+        (acc0.get(..len), acc1.get(..len), multiplier.get(..len), shift.get(..len))
+    else {
+        return;
+    };
+    let (Some(hidden0), Some(hidden1)) = (hidden0.get_mut(..len), hidden1.get_mut(..len)) else {
+        return;
+    };
+    let outputs = hidden0.iter_mut().zip(hidden1.iter_mut());
+    let inputs = acc0.iter().zip(acc1).zip(multiplier.iter().zip(shift));
+    for ((h0, h1), ((&a0, &a1), (m, &s))) in outputs.zip(inputs) {
+        let m = i32::from_le_bytes(*m);
+        *h0 = relu_requantize(a0, m, s);
+        *h1 = relu_requantize(a1, m, s);
+    }
+}
+
 /// Finite and strictly positive.
 pub(crate) fn positive(x: f32) -> bool {
     x.is_finite() && x > 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shared loop of the 32-bit targets, on the host too: each output
+    /// equals `relu_requantize` of its own accumulator, on both the 32-bit
+    /// path (`shift ≥ 33`) and the 64-bit one.
+    #[test]
+    fn requantize_pair_equals_each_channel_alone() {
+        let acc0: Vec<i32> = (0..40).map(|i| (i - 20) * 77_777).collect();
+        let acc1: Vec<i32> = acc0.iter().map(|a| a.wrapping_mul(-3).wrapping_add(12_345)).collect();
+        let mults: Vec<i32> = (0..40).map(|i| MIN_MULTIPLIER + i * 13_421_772).collect();
+        let shifts: Vec<u8> = (0..40).map(|i| [20, 32, 33, 40, 62][i % 5]).collect();
+        let bytes: Vec<u8> = mults.iter().flat_map(|m| m.to_le_bytes()).collect();
+        let (mut h0, mut h1) = ([0i8; 40], [0i8; 40]);
+        requantize_pair([&acc0, &acc1], &bytes, &shifts, [&mut h0, &mut h1]);
+        for (o, (&m, &s)) in mults.iter().zip(&shifts).enumerate() {
+            assert_eq!(h0[o], relu_requantize(acc0[o], m, s), "channel {o}");
+            assert_eq!(h1[o], relu_requantize(acc1[o], m, s), "channel {o}");
+        }
+    }
 }

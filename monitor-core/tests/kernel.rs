@@ -42,6 +42,24 @@ fn check(weights: &[u8], n: usize, x: &[i8], acc: &[i32]) -> Result<(), TestCase
     Ok(())
 }
 
+/// Asserts that the two-input kernel equals two calls of the portable one,
+/// for inputs and accumulators of equal lengths and of unequal ones.
+fn check_pair(
+    weights: &[u8],
+    n: usize,
+    x: [&[i8]; 2],
+    acc: [&[i32]; 2],
+) -> Result<(), TestCaseError> {
+    let mut expected = acc.map(<[i32]>::to_vec);
+    for (x, a) in x.iter().zip(&mut expected) {
+        portable::matvec_i8(weights, n, x, a);
+    }
+    let [mut a0, mut a1] = acc.map(<[i32]>::to_vec);
+    kernel::matvec2_i8(weights, n, x, [&mut a0, &mut a1]);
+    prop_assert_eq!([a0, a1], expected, "{:?}, n = {}", kernel::BACKEND, n);
+    Ok(())
+}
+
 /// Widths up to 300, with the unrolled ones (whole vectors, up to 4) often.
 fn width() -> impl Strategy<Value = usize> {
     prop_oneof![0usize..300, (1usize..=4).prop_map(|b| 32 * b), Just(14)]
@@ -93,6 +111,17 @@ proptest! {
     #[test]
     fn matvec_on_signed_inputs_matches((weights, n, x, acc) in case(signed())) {
         check(&weights, n, &x, &acc)?;
+    }
+
+    #[test]
+    fn matvec2_equals_two_matvecs(
+        (weights, n, x, acc) in case(unsigned_7()),
+        other in prop::collection::vec(signed(), 0..300),
+        other_acc in prop::collection::vec(any::<i32>(), 0..24),
+    ) {
+        let same_x: Vec<i8> = x.iter().rev().copied().collect();
+        check_pair(&weights, n, [&x, &same_x], [&acc, &acc])?;
+        check_pair(&weights, n, [&x, &other], [&acc, &other_acc])?;
     }
 
     #[test]

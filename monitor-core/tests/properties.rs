@@ -166,6 +166,16 @@ proptest! {
             let mut scratch = monitor_core::Scratch::<64>::default();
             let mut out_q = [0.0f32; 2];
             net.eval_with_partial(&partial, [q[0], q[1]], &mut scratch, &mut out_q);
+            // The pair evaluation equals the single one, bit for bit, in either slot.
+            let other = [q[1], q[0]];
+            let mut out_other = [0.0f32; 2];
+            net.eval_with_partial(&partial, other, &mut scratch, &mut out_other);
+            let mut pair_scratch: [monitor_core::Scratch<64>; 2] = Default::default();
+            let (mut pair_q, mut pair_other) = ([0.0f32; 2], [0.0f32; 2]);
+            let goals = [[q[0], q[1]], other];
+            net.eval_pair_with_partial(&partial, goals, &mut pair_scratch, [&mut pair_q, &mut pair_other]);
+            prop_assert_eq!(pair_q.map(f32::to_bits), out_q.map(f32::to_bits));
+            prop_assert_eq!(pair_other.map(f32::to_bits), out_other.map(f32::to_bits));
             let (mut a, mut b, mut out_f) = ([0.0f32; 64], [0.0f32; 64], [0.0f32; 2]);
             eval_f32(net, &u, &mut a, &mut b, &mut out_f);
             let (mut ea, mut eb) = ([0.0f32; 64], [0.0f32; 64]);

@@ -1,38 +1,55 @@
-//! The Cortex-M DSP kernel behind [`super::matvec_i8`] and
-//! [`super::pair_mac`]: compiled only with the `arm-dsp` feature on `arm`
-//! targets, the CMSIS-NN way: four int8 weights per 32-bit load, `sxtb16`
-//! to split them into two pairs of `i16`, and `smlad` for two
-//! multiply-accumulates per instruction.
+//! The Cortex-M DSP kernel behind [`super::matvec_i8`],
+//! [`super::matvec2_i8`] and [`super::pair_mac`]: compiled only with the
+//! `arm-dsp` feature on `arm` targets, the CMSIS-NN way: four int8 weights
+//! per 32-bit load, `sxtb16` to split them into two pairs of `i16`, and
+//! `smlad` for two multiply-accumulates per instruction.
 //!
 //! # Arithmetic
 //! - `sxtb16 d, w` sign-extends bytes 0 and 2 of `w` into the two halves of
 //!   `d`; with `ror #8`, bytes 1 and 3. So the activations are widened once
 //!   per call into the matching pairs: `(x0, x2)` and `(x1, x3)` per group
-//!   of four.
+//!   of four, which one `ldm` loads beside each weight word.
 //! - `smlad d, a, b, c` is `c + a.lo·b.lo + a.hi·b.hi`, each product exact
 //!   and the sum wrapping modulo 2^32 (it sets the sticky Q flag on overflow,
 //!   which nothing reads). That is the wrapping sum of
 //!   [`portable`](super::portable), in another order, so the bits are equal.
+//!
+//! # Loops
+//! - [`row_pairs`], one input: two rows per pass share each `ldm` of the
+//!   widened inputs; 46 instructions for 32 multiply-accumulates.
+//! - [`row_pairs_x2`], two inputs: two rows per pass, each weight word split
+//!   once for both inputs and each `ldm` shared by both rows; 62
+//!   instructions for 64 multiply-accumulates. [`rows_x2`] does an odd last
+//!   row.
 //!
 //! The host cannot run this code: the bit-exact replay of the firmware on
 //! QEMU's Cortex-M4 (`tests/firmware_bit_exact.rs`, whose firmware enables
 //! this feature) is the test that holds it equal to the portable kernel.
 //!
 //! # Safety
-//! Each `unsafe` block is one `asm!` instruction on registers only: no
-//! memory access, no stack, no control flow. The assembler rejects the
+//! The helpers [`smlad`], [`sxtb16`] and [`sxtb16_ror8`] are one `asm!`
+//! instruction each, on registers only: no memory access, no stack, no
+//! control flow. Each of the three loops above is one `asm!` block, because
+//! LLVM kept about 20 instructions of loop control and address arithmetic
+//! around every 8 `smlad` of the same loop written with those helpers. A
+//! loop reads only the weight rows, the widened inputs and the accumulators
+//! that its slices hold, and writes only those accumulators and its own loop
+//! state; [`row_pairs_x2`] also saves and restores four registers on the
+//! stack. Each block's `// SAFETY:` comment derives every pointer range from
+//! the lengths checked just before it. The assembler rejects the DSP
 //! instructions on a core without the DSP extension, so the feature cannot
 //! build into a binary that would fault.
 #![allow(unsafe_code)]
 
 use core::arch::asm;
 
-use super::portable;
-
-/// Int8 inputs widened per block: a multiple of 4.
+/// Int8 inputs widened per block: a multiple of [`PASS`].
 const BLOCK: usize = 64;
-/// Pairs of widened inputs per block.
-const PAIRS: usize = BLOCK / 2;
+/// Columns per pass of the inner loops: four groups of four, so that a
+/// loop's branch is taken once per 32 or 64 multiply-accumulates.
+const PASS: usize = 16;
+/// Widened words per pass: the pairs `(x0, x2)`, `(x1, x3)` of each group.
+const PASS_WORDS: usize = PASS / 2;
 
 /// `acc + a.lo·b.lo + a.hi·b.hi` (`smlad`), wrapping.
 #[inline(always)]
@@ -72,12 +89,6 @@ fn sxtb16_ror8(w: u32) -> u32 {
     out
 }
 
-/// Two `i8` as the halves of a word, `lo` in bits 0..16.
-#[inline(always)]
-fn pack(lo: i8, hi: i8) -> u32 {
-    u32::from(i16::from(lo) as u16) | (u32::from(i16::from(hi) as u16) << 16)
-}
-
 /// [`super::pair_mac`] with one `smlad`.
 #[inline(always)]
 pub(super) fn pair_mac(acc: i32, weights: u32, goal: u32) -> i32 {
@@ -85,9 +96,12 @@ pub(super) fn pair_mac(acc: i32, weights: u32, goal: u32) -> i32 {
 }
 
 /// [`super::matvec_i8`]: inputs in blocks of [`BLOCK`] widened once, then
-/// two rows at a time against them (the widened pairs stay in registers
-/// across both rows), and the last `n mod 4` columns of every row with the
-/// portable kernel.
+/// two rows at a time against them in one `asm!` loop ([`row_pairs`]), and the
+/// last `n mod 16` columns of every row one product at a time.
+///
+/// Never inlined: one copy of the loop serves every layer, which keeps the
+/// flash small at the cost of one call per layer.
+#[inline(never)]
 pub(super) fn matvec_i8(weights: &[u8], n: usize, x: &[i8], acc: &mut [i32]) {
     if n == 0 {
         return;
@@ -97,55 +111,131 @@ pub(super) fn matvec_i8(weights: &[u8], n: usize, x: &[i8], acc: &mut [i32]) {
     let (Some(weights), Some(acc)) = (weights.get(..rows * n), acc.get_mut(..rows)) else {
         return;
     };
-    let body = x.len() - x.len() % 4;
-    let mut start = 0;
-    while start < body {
+    let body = x.len() - x.len() % PASS;
+    for start in (0..body).step_by(BLOCK) {
         let end = (start + BLOCK).min(body);
-        let mut pairs = [0u32; PAIRS];
-        let groups = x.get(start..end).unwrap_or(&[]).as_chunks::<4>().0;
-        for (slot, &[x0, x1, x2, x3]) in pairs.as_chunks_mut::<2>().0.iter_mut().zip(groups) {
-            *slot = [pack(x0, x2), pack(x1, x3)];
+        let groups = x.get(start..end).unwrap_or(&[]).as_chunks::<PASS>().0;
+        let mut pairs = [[0; PASS_WORDS]; BLOCK / PASS];
+        for (slot, group) in pairs.iter_mut().zip(groups) {
+            *slot = widen(group);
         }
-        let pairs = pairs.get(..(end - start) / 2).unwrap_or(&[]);
-        block(weights, n, start, end, pairs, acc);
-        start = end;
+        block(weights, n, (start, end), pairs.get(..groups.len()).unwrap_or(&[]), acc);
     }
     if body < x.len() {
-        let tail = x.get(body..).unwrap_or(&[]);
-        for (row, a) in weights.chunks_exact(n).zip(acc.iter_mut()) {
-            *a = a.wrapping_add(portable::dot_i8(row.get(body..).unwrap_or(&[]), tail));
+        tail(weights, n, body, x, acc);
+    }
+}
+
+/// [`super::matvec2_i8`]: as [`matvec_i8`], with the widened pairs of both
+/// inputs interleaved group by group, so that one `asm!` loop
+/// ([`row_pairs_x2`]) splits each weight word once for both inputs and
+/// loads each input pair once for two rows. Inputs or accumulators of
+/// unequal lengths take two [`matvec_i8`] calls.
+#[inline(never)]
+pub(super) fn matvec2_i8(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&mut [i32]; 2]) {
+    let [acc0, acc1] = acc;
+    let x = x.map(|x| x.get(..n).unwrap_or(x));
+    let [x0, x1] = x;
+    if n == 0 || x0.len() != x1.len() || acc0.len() != acc1.len() {
+        matvec_i8(weights, n, x0, acc0);
+        matvec_i8(weights, n, x1, acc1);
+        return;
+    }
+    let rows = (weights.len() / n).min(acc0.len());
+    let (Some(weights), Some(acc0), Some(acc1)) =
+        (weights.get(..rows * n), acc0.get_mut(..rows), acc1.get_mut(..rows))
+    else {
+        return;
+    };
+    let body = x0.len() - x0.len() % PASS;
+    for start in (0..body).step_by(BLOCK) {
+        let end = (start + BLOCK).min(body);
+        let [g0, g1] = x.map(|x| x.get(start..end).unwrap_or(&[]).as_chunks::<PASS>().0);
+        let mut pairs = [[0; 2 * PASS_WORDS]; BLOCK / PASS];
+        for (slot, (a, b)) in pairs.iter_mut().zip(g0.iter().zip(g1)) {
+            *slot = interleave(widen(a), widen(b));
+        }
+        block_x2(weights, n, start, pairs.get(..g0.len()).unwrap_or(&[]), [acc0, acc1]);
+    }
+    if body < x0.len() {
+        for (acc, x) in [(acc0, x0), (acc1, x1)] {
+            tail(weights, n, body, x, acc);
         }
     }
 }
 
-/// Columns `start..end` of every row against their widened inputs `pairs`.
+/// Columns `start..` of every row, for both inputs, against their
+/// interleaved widened inputs `pairs`: the row pairs in [`row_pairs_x2`], an
+/// odd last row in [`rows_x2`].
 #[inline(always)]
-fn block(weights: &[u8], n: usize, start: usize, end: usize, pairs: &[u32], acc: &mut [i32]) {
+fn block_x2(
+    weights: &[u8],
+    n: usize,
+    start: usize,
+    pairs: &[[u32; 2 * PASS_WORDS]],
+    acc: [&mut [i32]; 2],
+) {
+    let [acc0, acc1] = acc;
+    row_pairs_x2(weights, n, start, pairs, [&mut *acc0, &mut *acc1]);
     let Some(two_rows) = n.checked_mul(2) else { return };
-    let mut row_pairs = weights.chunks_exact(two_rows);
-    let mut acc_pairs = acc.chunks_exact_mut(2);
-    for (a, rows) in (&mut acc_pairs).zip(&mut row_pairs) {
-        let Some((r0, r1)) = rows.split_at_checked(n) else { continue };
-        let (c0, c1) = (columns(r0, start, end), columns(r1, start, end));
-        let (w0, w1) = (c0.as_chunks::<4>().0, c1.as_chunks::<4>().0);
-        let (mut s0, mut s1) = (0i32, 0i32);
-        let pairs = pairs.as_chunks::<2>().0;
-        // One counted loop over equal lengths: a zip of three slices costs
-        // the compiler a length check per iteration.
-        for i in 0..w0.len().min(w1.len()).min(pairs.len()) {
-            if let (Some(g0), Some(g1), Some(p)) = (w0.get(i), w1.get(i), pairs.get(i)) {
-                s0 = mac4(s0, g0, p);
-                s1 = mac4(s1, g1, p);
-            }
-        }
-        if let [a0, a1] = a {
-            *a0 = a0.wrapping_add(s0);
-            *a1 = a1.wrapping_add(s1);
-        }
+    let last = weights.chunks_exact(two_rows).remainder();
+    let [last0, last1] = [acc0, acc1].map(|acc| acc.chunks_exact_mut(2).into_remainder());
+    rows_x2(last, n, start, pairs, [last0, last1]);
+}
+
+/// The pairs of two inputs' pass of [`PASS`] columns, group by group: for each group
+/// of four columns, the two pairs of `a`, then the two of `b`.
+#[inline(always)]
+fn interleave(a: [u32; PASS_WORDS], b: [u32; PASS_WORDS]) -> [u32; 2 * PASS_WORDS] {
+    let mut out = [0; 2 * PASS_WORDS];
+    let groups = a.as_chunks::<2>().0.iter().zip(b.as_chunks::<2>().0);
+    for (slot, (&[a0, a1], &[b0, b1])) in out.as_chunks_mut::<4>().0.iter_mut().zip(groups) {
+        *slot = [a0, a1, b0, b1];
     }
-    let pairs = pairs.as_chunks::<2>().0;
-    let last = row_pairs.remainder().get(..n).into_iter();
-    for (a, row) in acc_pairs.into_remainder().iter_mut().zip(last) {
+    out
+}
+
+/// Columns `body..` of every row against `x[body..]`, one product at a time.
+#[inline(never)]
+fn tail(weights: &[u8], n: usize, body: usize, x: &[i8], acc: &mut [i32]) {
+    let x = x.get(body..).unwrap_or(&[]);
+    for (row, a) in weights.chunks_exact(n).zip(acc.iter_mut()) {
+        let row = row.get(body..).unwrap_or(&[]);
+        *a = row
+            .iter()
+            .zip(x)
+            .fold(*a, |s, (&w, &x)| s.wrapping_add(i32::from(w as i8) * i32::from(x)));
+    }
+}
+
+/// A pass of [`PASS`] inputs as the `i16` pairs that [`row_pairs`] multiplies
+/// with `sxtb16`'s split of the weights: `(x0, x2)`, `(x1, x3)`, `(x4, x6)`,
+/// `(x5, x7)`, and so on for each group of four.
+#[inline(always)]
+fn widen(group: &[i8; PASS]) -> [u32; PASS_WORDS] {
+    let mut out = [0; PASS_WORDS];
+    for (slot, four) in out.as_chunks_mut::<2>().0.iter_mut().zip(group.as_chunks::<4>().0) {
+        let w = u32::from_le_bytes(four.map(|b| b as u8));
+        *slot = [sxtb16(w), sxtb16_ror8(w)];
+    }
+    out
+}
+
+/// Columns `start..end` of every row against their widened inputs `pairs`:
+/// the row pairs in one `asm!` loop ([`row_pairs`]), an odd last row here.
+#[inline(always)]
+fn block(
+    weights: &[u8],
+    n: usize,
+    (start, end): (usize, usize),
+    pairs: &[[u32; PASS_WORDS]],
+    acc: &mut [i32],
+) {
+    row_pairs(weights, n, start, pairs, acc);
+    let Some(two_rows) = n.checked_mul(2) else { return };
+    let last = weights.chunks_exact(two_rows).remainder().get(..n).into_iter();
+    let pairs = pairs.as_flattened().as_chunks::<2>().0;
+    for (a, row) in acc.chunks_exact_mut(2).into_remainder().iter_mut().zip(last) {
         let groups = columns(row, start, end).as_chunks::<4>().0;
         *a = a.wrapping_add(groups.iter().zip(pairs).fold(0i32, |s, (g, p)| mac4(s, g, p)));
     }
@@ -162,4 +252,331 @@ fn columns(row: &[u8], start: usize, end: usize) -> &[u8] {
 fn mac4(acc: i32, weights: &[u8; 4], pairs: &[u32; 2]) -> i32 {
     let w = u32::from_le_bytes(*weights);
     smlad(sxtb16_ror8(w), pairs[1], smlad(sxtb16(w), pairs[0], acc))
+}
+
+/// What the outer loop of [`row_pairs`] keeps in memory, at `r11`: the
+/// inner loop needs every other register.
+#[repr(C)]
+struct RowLoop {
+    /// The accumulators of the next row pair.
+    acc: *mut i32,
+    /// Row pairs still to do.
+    left: usize,
+    /// The widened inputs, from the first.
+    pairs: *const u32,
+    /// Passes of [`PASS`] columns per row.
+    passes: usize,
+    /// From the end of a row's columns to the same column two rows down.
+    skip: usize,
+}
+
+/// `acc[o] += Σ_c w[o·n + start + c] · x[start + c]` for the columns `c` of
+/// the whole passes in `pairs`, for every row pair `o, o + 1` that both
+/// `weights` and `acc` hold, in one `asm!` loop: per pass of [`PASS`]
+/// columns and two rows, 46 instructions for 32 multiply-accumulates, the
+/// widened inputs loaded once for both rows.
+///
+/// The registers are fixed because `ldm` loads its list in ascending
+/// register order: `r2`, `r3` must receive the pairs `(x0, x2)`, `(x1, x3)`.
+#[inline(always)]
+fn row_pairs(weights: &[u8], n: usize, start: usize, pairs: &[[u32; PASS_WORDS]], acc: &mut [i32]) {
+    let passes = pairs.len();
+    let cols = passes * PASS;
+    let pair_count = (acc.len() / 2).min(weights.len().checked_div(n).unwrap_or(0) / 2);
+    let Some(end) = start.checked_add(cols) else { return };
+    let (Some(first), Some(second)) =
+        (weights.get(start..), weights.get(n.saturating_add(start)..))
+    else {
+        return;
+    };
+    if passes == 0 || pair_count == 0 || end > n {
+        return;
+    }
+    let mut state = RowLoop {
+        acc: acc.as_mut_ptr(),
+        left: pair_count,
+        pairs: pairs.as_flattened().as_ptr(),
+        passes,
+        skip: 2 * n - cols,
+    };
+    // SAFETY: row pair `k < pair_count` reads bytes `start..end` of rows
+    // `2k` and `2k + 1`: `r4` walks `2k·n + start .. 2k·n + end` of
+    // `weights` and `r5` the same plus `n`, then both advance by `skip` to
+    // the next pair. With `end ≤ n` and `2·pair_count·n ≤ weights.len()`
+    // (both checked above) every byte lies in `weights`. Each pass reads
+    // PASS_WORDS words at `r8`, reset to `pairs` for every row pair, and
+    // there are `passes = pairs.len()` of them. It reads and writes
+    // `acc[2k]`, `acc[2k + 1]`, in `acc` since `pair_count ≤ acc.len() / 2`,
+    // and `state`, through `r11`. `passes ≥ 1` and `pair_count ≥ 1` (checked),
+    // so neither count wraps at its `subs`. `ldm` and `ldrd`/`strd` need
+    // word-aligned addresses, which `u32`, `i32` and `RowLoop` are;
+    // `ldr` of the weights may be unaligned, which ARMv7-M permits for
+    // single loads (the firmware leaves `CCR.UNALIGN_TRP` clear). No stack;
+    // the flags (`subs`) and the Q flag (`smlad`) are clobbered.
+    unsafe {
+        asm!(
+            "1:",
+            "ldr    r2, [r11]",
+            "ldrd   r0, r1, [r2]",
+            "ldrd   r8, r9, [r11, #8]",
+            "2:",
+            ".rept  4",
+            "ldm    r8!, {{r2, r3}}",
+            "ldr    r10, [r4], #4",
+            "ldr    r12, [r5], #4",
+            "sxtb16 lr, r10",
+            "sxtb16 r10, r10, ror #8",
+            "smlad  r0, lr, r2, r0",
+            "smlad  r0, r10, r3, r0",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r1, lr, r2, r1",
+            "smlad  r1, r12, r3, r1",
+            ".endr",
+            "subs   r9, r9, #1",
+            "bne    2b",
+            "ldrd   r2, r3, [r11]",
+            "ldr    r10, [r11, #16]",
+            "strd   r0, r1, [r2], #8",
+            "add    r4, r10",
+            "add    r5, r10",
+            "subs   r3, r3, #1",
+            "strd   r2, r3, [r11]",
+            "bne    1b",
+            out("r0") _,
+            out("r1") _,
+            out("r2") _,
+            out("r3") _,
+            inout("r4") first.as_ptr() => _,
+            inout("r5") second.as_ptr() => _,
+            out("r8") _,
+            out("r9") _,
+            out("r10") _,
+            in("r11") &raw mut state,
+            out("r12") _,
+            out("lr") _,
+            options(nostack),
+        );
+    }
+}
+
+/// The loop state of [`rows_x2`], at `r11`, as in [`RowLoop`].
+#[repr(C)]
+struct RowLoop2 {
+    /// The accumulators of the next row, one per input.
+    acc: [*mut i32; 2],
+    /// Rows still to do.
+    left: usize,
+    /// The interleaved widened inputs, from the first.
+    pairs: *const u32,
+    /// Passes of [`PASS`] columns per row.
+    passes: usize,
+    /// From the end of a row's columns to the same column of the next row.
+    skip: usize,
+}
+
+/// `acc[k][o] += Σ_c w[o·n + start + c] · x_k[start + c]` for both inputs
+/// `k`, over the columns `c` of the whole passes in `pairs` (interleaved by
+/// [`interleave`]), for every row that `weights` and both accumulators hold,
+/// in one `asm!` loop: per pass of [`PASS`] columns, 34 instructions for 32
+/// multiply-accumulates, each weight word split once for both inputs.
+///
+/// The registers are fixed because `ldm` loads its list in ascending
+/// register order: `r2`, `r3` receive the first input's pairs of a group and
+/// `r4`, `r5` the second's.
+#[inline(always)]
+fn rows_x2(
+    weights: &[u8],
+    n: usize,
+    start: usize,
+    pairs: &[[u32; 2 * PASS_WORDS]],
+    acc: [&mut [i32]; 2],
+) {
+    let [acc0, acc1] = acc;
+    let passes = pairs.len();
+    let cols = passes * PASS;
+    let rows = acc0.len().min(acc1.len()).min(weights.len().checked_div(n).unwrap_or(0));
+    let (Some(end), Some(first)) = (start.checked_add(cols), weights.get(start..)) else { return };
+    if passes == 0 || rows == 0 || end > n {
+        return;
+    }
+    let mut state = RowLoop2 {
+        acc: [acc0.as_mut_ptr(), acc1.as_mut_ptr()],
+        left: rows,
+        pairs: pairs.as_flattened().as_ptr(),
+        passes,
+        skip: n - cols,
+    };
+    // SAFETY: row `o < rows` reads bytes `start..end` of row `o`: `r8` walks
+    // `o·n + start .. o·n + end` of `weights`, then advances by `skip` to the
+    // next row. With `end ≤ n` and `rows·n ≤ weights.len()` (both checked
+    // above) every byte lies in `weights`. Each pass reads 2·PASS_WORDS words
+    // at `r9`, reset to `pairs` for every row, and there are
+    // `passes = pairs.len()` of them. It reads and writes `acc0[o]` and
+    // `acc1[o]`, in bounds since `rows ≤ acc0.len(), acc1.len()`, and
+    // `state`, through `r11`. `passes ≥ 1` and `rows ≥ 1` (checked), so
+    // neither count wraps at its `subs`. `ldm`, `ldrd` and `strd` need
+    // word-aligned addresses, which `u32`, `i32` and `RowLoop2` are; `ldr`
+    // of the weights may be unaligned, which ARMv7-M permits for single loads
+    // (the firmware leaves `CCR.UNALIGN_TRP` clear). No stack; the flags
+    // (`subs`) and the Q flag (`smlad`) are clobbered.
+    unsafe {
+        asm!(
+            "1:",
+            "ldrd   r2, r3, [r11]",
+            "ldr    r0, [r2]",
+            "ldr    r1, [r3]",
+            "ldrd   r9, r10, [r11, #12]",
+            "2:",
+            ".rept  4",
+            "ldm    r9!, {{r2, r3, r4, r5}}",
+            "ldr    r12, [r8], #4",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r0, lr, r2, r0",
+            "smlad  r0, r12, r3, r0",
+            "smlad  r1, lr, r4, r1",
+            "smlad  r1, r12, r5, r1",
+            ".endr",
+            "subs   r10, r10, #1",
+            "bne    2b",
+            "ldrd   r2, r3, [r11]",
+            "str    r0, [r2], #4",
+            "str    r1, [r3], #4",
+            "strd   r2, r3, [r11]",
+            "ldr    r4, [r11, #20]",
+            "add    r8, r4",
+            "ldr    r4, [r11, #8]",
+            "subs   r4, r4, #1",
+            "str    r4, [r11, #8]",
+            "bne    1b",
+            out("r0") _,
+            out("r1") _,
+            out("r2") _,
+            out("r3") _,
+            out("r4") _,
+            out("r5") _,
+            inout("r8") first.as_ptr() => _,
+            out("r9") _,
+            out("r10") _,
+            in("r11") &raw mut state,
+            out("r12") _,
+            out("lr") _,
+            options(nostack),
+        );
+    }
+}
+
+/// As [`rows_x2`], two rows at a time: per pass of [`PASS`] columns, two
+/// rows and both inputs, 62 instructions for 64 multiply-accumulates, each
+/// weight word split once for both inputs and each `ldm` of the inputs'
+/// pairs shared by both rows.
+///
+/// The loop needs 14 registers, `r6` and `r7` among them, which Rust does
+/// not hand to `asm!` (LLVM's base and frame pointers): the block saves them
+/// on the stack with `r11` (the loop state, reloaded from there) and
+/// restores them before it ends. Nothing addresses memory through them
+/// meanwhile.
+#[inline(always)]
+fn row_pairs_x2(
+    weights: &[u8],
+    n: usize,
+    start: usize,
+    pairs: &[[u32; 2 * PASS_WORDS]],
+    acc: [&mut [i32]; 2],
+) {
+    let [acc0, acc1] = acc;
+    let passes = pairs.len();
+    let cols = passes * PASS;
+    let rows = acc0.len().min(acc1.len()).min(weights.len().checked_div(n).unwrap_or(0));
+    let pair_count = rows / 2;
+    let Some(end) = start.checked_add(cols) else { return };
+    let (Some(first), Some(second)) =
+        (weights.get(start..), weights.get(n.saturating_add(start)..))
+    else {
+        return;
+    };
+    if passes == 0 || pair_count == 0 || end > n {
+        return;
+    }
+    let mut state = RowLoop2 {
+        acc: [acc0.as_mut_ptr(), acc1.as_mut_ptr()],
+        left: pair_count,
+        pairs: pairs.as_flattened().as_ptr(),
+        passes,
+        skip: 2 * n - cols,
+    };
+    // SAFETY: row pair `k < pair_count` reads bytes `start..end` of rows
+    // `2k` and `2k + 1`: `r8` walks `2k·n + start .. 2k·n + end` of
+    // `weights` and `r10` the same plus `n`, then both advance by `skip` to
+    // the next pair. With `end ≤ n` and `2·pair_count·n ≤ weights.len()`
+    // (both checked above) every byte lies in `weights`. Each pass reads
+    // 2·PASS_WORDS words at `r9`, reset to `pairs` for every row pair, and
+    // there are `passes = pairs.len()` of them. It reads and writes
+    // `acc0[2k..2k + 2]` and `acc1[2k..2k + 2]`, in bounds since
+    // `2·pair_count ≤ acc0.len(), acc1.len()`, and `state`, whose address it
+    // keeps in the stack slot of `r11`. `passes ≥ 1` and `pair_count ≥ 1`
+    // (checked), so neither count wraps at its `subs`. The 16 bytes it pushes
+    // are popped before the end, which restores `r6`, `r7` and `r11`
+    // (`lr`'s slot only keeps the stack 8-byte aligned). `ldm`, `ldrd` and
+    // `strd` need word-aligned addresses, which `u32`, `i32`, `RowLoop2` and
+    // the stack are; `ldr` of the weights may be unaligned, which ARMv7-M
+    // permits for single loads (the firmware leaves `CCR.UNALIGN_TRP`
+    // clear). The flags (`subs`) and the Q flag (`smlad`) are clobbered.
+    unsafe {
+        asm!(
+            "push   {{r6, r7, r11, lr}}",
+            "1:",
+            "ldr    lr, [sp, #8]",
+            "ldrd   r2, r3, [lr]",
+            "ldrd   r0, r1, [r2]",
+            "ldrd   r6, r7, [r3]",
+            "ldrd   r9, r11, [lr, #12]",
+            "2:",
+            ".rept  4",
+            "ldm    r9!, {{r2, r3, r4, r5}}",
+            "ldr    r12, [r8], #4",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r0, lr, r2, r0",
+            "smlad  r0, r12, r3, r0",
+            "smlad  r6, lr, r4, r6",
+            "smlad  r6, r12, r5, r6",
+            "ldr    r12, [r10], #4",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r1, lr, r2, r1",
+            "smlad  r1, r12, r3, r1",
+            "smlad  r7, lr, r4, r7",
+            "smlad  r7, r12, r5, r7",
+            ".endr",
+            "subs   r11, r11, #1",
+            "bne    2b",
+            "ldr    lr, [sp, #8]",
+            "ldrd   r2, r3, [lr]",
+            "strd   r0, r1, [r2], #8",
+            "strd   r6, r7, [r3], #8",
+            "strd   r2, r3, [lr]",
+            "ldr    r4, [lr, #20]",
+            "add    r8, r4",
+            "add    r10, r4",
+            "ldr    r4, [lr, #8]",
+            "subs   r4, r4, #1",
+            "str    r4, [lr, #8]",
+            "bne    1b",
+            "pop    {{r6, r7, r11, lr}}",
+            out("r0") _,
+            out("r1") _,
+            out("r2") _,
+            out("r3") _,
+            out("r4") _,
+            out("r5") _,
+            inout("r8") first.as_ptr() => _,
+            out("r9") _,
+            inout("r10") second.as_ptr() => _,
+            in("r11") &raw mut state,
+            out("r12") _,
+            out("lr") _,
+        );
+    }
 }

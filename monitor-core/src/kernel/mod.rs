@@ -108,6 +108,36 @@ pub fn matvec_i8(weights: &[u8], n: usize, x: &[i8], acc: &mut [i32]) {
     portable::matvec_i8(weights, n, x, acc);
 }
 
+/// [`matvec_i8`] of one weight matrix against two inputs: the result equals
+/// `matvec_i8(weights, n, x[0], acc[0])` followed by
+/// `matvec_i8(weights, n, x[1], acc[1])`, bit for bit, on every input.
+///
+/// With [`Backend::ArmDsp`], inputs of equal length into accumulators of
+/// equal length share one pass over the weights: each weight word is loaded
+/// and split into `i16` pairs once for both inputs, which saves a third of
+/// the instructions of the two calls. Every other case, and every other
+/// backend, makes the two calls.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::matvec2_i8;
+/// let weights = [1, 2, 0xFE, 0]; // rows [1, 2] and [-2, 0]
+/// let (mut a, mut b) = ([100, 0], [0, 0]);
+/// matvec2_i8(&weights, 2, [&[3, 4], &[-1, 1]], [&mut a, &mut b]);
+/// assert_eq!((a, b), ([100 + 3 + 8, -6], [-1 + 2, 2]));
+/// ```
+#[inline]
+pub fn matvec2_i8(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&mut [i32]; 2]) {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    arm::matvec2_i8(weights, n, x, acc);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let [acc0, acc1] = acc;
+        matvec_i8(weights, n, x[0], acc0);
+        matvec_i8(weights, n, x[1], acc1);
+    }
+}
+
 /// `acc + w.lo · g.lo + w.hi · g.hi` on two `i16` halves per word (`lo` in
 /// bits 0..16), each addition wrapping: layer 0's two goal columns against
 /// the goal vector. Equal to [`portable::pair_mac`] bit for bit; one `smlad`
