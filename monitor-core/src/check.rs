@@ -16,7 +16,9 @@
 //!   is the lowest value since the sink was last certified (a held sink keeps
 //!   its certificate; the final waypoint is certified anew each time it wins
 //!   the search), so that a slow climb of a few hundredths per step, which
-//!   no one-step comparison would see, adds up to an alarm. Each int8 value
+//!   no one-step comparison would see, adds up to an alarm. A V that can no
+//!   longer be evaluated (the goal vector to the sink left its quantization
+//!   range) counts as a rise. Each int8 value
 //!   is within `b` of the `f32` network, so at `v_rise_bounds ≥ 2` an alarm
 //!   means the `f32` V rose too.
 //! - **Outside the certified circle** ([`Alarms::OUTSIDE_CIRCLE`]): the robot
@@ -45,7 +47,8 @@
 //! within the tolerance of it and the robot back inside the circle, and the
 //! frozen-position alarm until the reading changes; a robot that does not
 //! come back, or a sensor that stays frozen, keeps the robot stopped, which
-//! is the safe end.
+//! is the safe end; a new path ([`crate::Monitor::set_path`]) is the other
+//! way out.
 //!
 //! The zero action is the one action every robot model has that does not
 //! drive: the sweeping robot stops at once (it integrates its action); the
@@ -139,7 +142,7 @@ impl BitOr for Alarms {
 /// use monitor_core::Checks;
 /// assert!(Checks::DEFAULT.validate().is_ok());
 /// assert!(Checks { v_rise_bounds: f32::NAN, ..Checks::DEFAULT }.validate().is_err());
-/// // Both checks off: the monitor decides as one without them.
+/// // All checks off: the monitor decides as one without them.
 /// assert!(Checks::OFF.validate().is_ok());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -154,12 +157,14 @@ pub struct Checks {
     /// Whether the certified-circle check runs.
     pub circle: bool,
     /// Consecutive steered steps with a bit-identical position reading that
-    /// raise the frozen-position alarm; 0 turns the check off.
+    /// raise the frozen-position alarm; 0 turns the check off. It assumes a
+    /// fresh reading every step: a loop that runs faster than its position
+    /// source sets it above the ratio of the two rates.
     pub frozen_steps: u16,
 }
 
 impl Checks {
-    /// Both checks on, the Lyapunov tolerance at `2 b`: the smallest at which
+    /// All three checks on, the Lyapunov tolerance at `2 b`: the smallest at which
     /// an alarm means that the `f32` V rose. On the fault-free runs of the
     /// shipped point and sweeping models it fires at most once in 100
     /// episodes per level and costs no reach (`results/faults.md`); noisy
@@ -168,7 +173,7 @@ impl Checks {
     pub const DEFAULT: Self =
         Self { v_rise_bounds: 2.0, circle: true, frozen_steps: FROZEN_STEPS_DEFAULT };
 
-    /// Every check off.
+    /// All three checks off.
     pub const OFF: Self = Self { v_rise_bounds: f32::INFINITY, circle: false, frozen_steps: 0 };
 
     /// Checks the tolerance.
@@ -210,28 +215,31 @@ pub(crate) struct FrozenPosition {
 }
 
 impl FrozenPosition {
-    /// Records the reading of a step that did not fault; returns whether the
-    /// alarm stands, `after` being [`Checks::frozen_steps`].
-    pub(crate) fn observe(&mut self, position: &Point, after: u16) -> bool {
+    /// The state after this step's reading, and whether the alarm stands,
+    /// `after` being [`Checks::frozen_steps`]. Nothing is stored: a step that
+    /// faults keeps the old state, one that ends stores the new one with
+    /// [`Self::drove`].
+    pub(crate) fn observe(&self, position: &Point, after: u16) -> (Self, bool) {
         let bits = (position.x.to_bits(), position.y.to_bits());
+        let mut next = *self;
         if self.last != Some(bits) {
-            self.run = 0;
-            self.latched = false;
+            next.run = 0;
+            next.latched = false;
         } else if self.drove {
-            self.run = self.run.saturating_add(1);
+            next.run = self.run.saturating_add(1);
         } else if !self.latched {
             // A robot at rest repeats its reading legitimately.
-            self.run = 0;
+            next.run = 0;
         }
-        self.last = Some(bits);
-        self.latched |= after > 0 && self.run >= after;
-        self.latched && after > 0
+        next.last = Some(bits);
+        next.latched |= after > 0 && next.run >= after;
+        (next, next.latched && after > 0)
     }
 
-    /// Records whether this step's action drove the robot: it steered the
-    /// policy and is not zero.
-    pub(crate) fn set_drove(&mut self, drove: bool) {
-        self.drove = drove;
+    /// This state, with whether the step's action drove the robot: it steered
+    /// the policy and is not zero.
+    pub(crate) fn drove(self, drove: bool) -> Self {
+        Self { drove, ..self }
     }
 
     /// Forgets the reading, as for a new path.

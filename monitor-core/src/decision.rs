@@ -75,9 +75,10 @@ pub struct Telemetry {
     pub v: f32,
     /// Candidates generated along the path.
     pub candidates: u16,
-    /// Candidates whose V was evaluated.
+    /// Candidates whose V the search used (a V computed ahead, in a pair, and
+    /// then not needed is not counted).
     pub v_evaluations: u16,
-    /// Squared hazard distances computed.
+    /// Squared hazard distances of the candidates the search tested.
     pub hazard_tests: u32,
     /// Consecutive `Hold` decisions up to this step.
     pub held_for: u32,

@@ -52,9 +52,10 @@
 //! evaluations). The next candidate's V is used only if that candidate is
 //! still worth evaluating once the first is decided, and
 //! [`Telemetry::v_evaluations`] counts it only then: every decision and every
-//! telemetry field equals the one-by-one search. A step whose search stops
-//! after the first of a pair has computed one V more than it counts, never
-//! more than `K` in the search.
+//! telemetry field equals the one-by-one search. Each pair whose second
+//! candidate is pruned by the first's new radius, or cut off by an early
+//! exit, has computed one V that is neither used nor counted; the search
+//! never computes more than `K`.
 //!
 //! # Determinism
 //! Only integer arithmetic and IEEE `f32` basic operations (plus
@@ -181,8 +182,9 @@ struct HazardScan<'a> {
 /// Its memory is fixed by these parameters; it never allocates. A step costs
 /// at most `K + 1` Lyapunov evaluations (the layer-0 product with the
 /// intrinsic observation once, then `2 × width` MACs plus the deeper layers
-/// per candidate and for the held sink of the checks), `K·H` squared hazard
-/// distances for `H` hazards, and one policy evaluation.
+/// per candidate and for the held sink of the checks), `(K + 1)·H` squared
+/// hazard distances for `H` hazards (the held sink's circle on a hold), and
+/// one policy evaluation.
 #[derive(Debug, Clone)]
 pub struct Monitor<'m, const P: usize, const K: usize, const W: usize> {
     model: &'m Model<'m>,
@@ -290,18 +292,18 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     /// Runs one step. See the [module documentation](self) for the rules.
     ///
     /// # Cost
-    /// At most `K + 1` V evaluations, `K·H` squared hazard distances and one
+    /// At most `K + 1` V evaluations, `(K + 1)·H` squared hazard distances and one
     /// policy evaluation; no allocation, no recursion, no loop unbounded by
     /// `K`, `H`, `P` or `W`. Measured for the point robot's shapes (V and
-    /// policy 14→64→64, `K = 49` all evaluated, `H = 128`, a certified sink,
+    /// policy 14→64→64→1 and →2, `K = 49` all evaluated, `H = 128`, a certified sink,
     /// the safe candidate last), by the commands of `docs/PERFORMANCE.md`, on
     /// the shipped point model (Cortex-M4F) and a random one of its shapes
     /// (x86-64):
     ///
     /// | target | instructions | time | stack |
     /// |---|---|---|---|
-    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 486 939 | est. 0.65–0.72 M cycles, 3.9–4.3 ms at 168 MHz | 2 800 B painted, 2 872 B static bound |
-    /// | x86-64 AVX2 (`bash monitor-core/benches/instructions.sh`) | 165 949 | 20.3 µs median, 95 % CI [18.8, 21.8] (criterion, 2-core EPYC VM) | – |
+    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 487 022 | est. 0.65–0.72 M cycles, 3.9–4.3 ms at 168 MHz | 2 816 B painted, 2 888 B static bound |
+    /// | x86-64 AVX2 (`bash monitor-core/benches/instructions.sh`) | 166 051 | 20.3 µs median, 95 % CI [18.8, 21.8] (criterion, 2-core EPYC VM) | – |
     ///
     /// The instruction counts are exact and repeat run to run; the cycles
     /// are an estimate from the Cortex-M4 manual's timings until calibrated
@@ -319,11 +321,11 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             }
         };
         let intrinsic = intrinsic.get(..self.model.intrinsic_dims()).unwrap_or(&[]);
-        let frozen = self.frozen.observe(&input.position, self.checks.frozen_steps);
+        let (observed, frozen) = self.frozen.observe(&input.position, self.checks.frozen_steps);
         let goal = self.path.goal();
         let tol = self.model.geometry.goal_tolerance;
         if self.path.is_end(self.sink.cursor) && dist2(&input.position, &goal) <= tol * tol {
-            self.commit(None, Status::Reached, None, false);
+            self.commit(None, Status::Reached, None, observed.drove(false));
             return self.output(Status::Reached, None, Checked::NONE, Counters::default());
         }
         let mut partial = Partial::<W>::default();
@@ -332,7 +334,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         if !checked.alarms.is_empty() {
             // The reference stays: the fallback lasts until V and the
             // position are back within it.
-            self.commit(None, Status::Hold, self.reference, false);
+            self.commit(None, Status::Hold, self.reference, observed.drove(false));
             return self.output(Status::Hold, None, checked, Counters::default());
         }
         let hazard_count = u32::try_from(hazards.points.len()).unwrap_or(u32::MAX);
@@ -361,7 +363,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         match action {
             Some(action) => {
                 let drove = reference.is_some() && action.as_slice().iter().any(|&a| a != 0.0);
-                self.commit(found.map(|f| f.sink), status, reference, drove);
+                self.commit(found.map(|f| f.sink), status, reference, observed.drove(drove));
                 self.output_with(status, action, found.map(|f| f.v), checked, counters)
             }
             None => {
@@ -390,7 +392,10 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         };
         let v_rise = v_held.map(|v| v - reference.v);
         let mut alarms = Alarms::NONE;
-        if v_rise.is_some_and(|rise| rise > self.v_tolerance) {
+        // V of the sink no longer evaluable (its goal vector left the
+        // quantization range) counts as a rise: the robot left the sink.
+        let checking_v = self.v_tolerance < f32::INFINITY;
+        if checking_v && v_rise.is_none_or(|rise| rise > self.v_tolerance) {
             alarms = alarms | Alarms::LYAPUNOV_RISE;
         }
         if self.checks.circle && dist2(position, &sink) > reference.circle2 {
@@ -599,13 +604,13 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
 
     /// Ends a step that did not fault: the new sink if any, the hold count,
     /// the checks' reference for the next step (`None` disarms them), and
-    /// whether the action drove the robot.
+    /// the frozen-position state with this step's reading.
     fn commit(
         &mut self,
         sink: Option<Sink>,
         status: Status,
         reference: Option<Reference>,
-        drove: bool,
+        frozen: FrozenPosition,
     ) {
         self.step = self.step.saturating_add(1);
         if let Some(sink) = sink {
@@ -613,7 +618,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         }
         self.held_for = if status == Status::Hold { self.held_for.saturating_add(1) } else { 0 };
         self.reference = reference;
-        self.frozen.set_drove(drove);
+        self.frozen = frozen;
     }
 
     fn output(

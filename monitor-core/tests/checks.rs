@@ -146,6 +146,25 @@ fn repeated_readings_raise_nothing_when_the_check_is_off_or_nothing_drives() {
 }
 
 #[test]
+fn a_sink_whose_v_can_no_longer_be_evaluated_counts_as_a_rise() {
+    let owned = model();
+    let m = owned.view();
+    let only_v = Checks { circle: false, frozen_steps: 0, ..Checks::DEFAULT };
+    let mut monitor = certified(&m, only_v);
+    // 1.5 m from the sink: beyond the goal vector's int8 range (±1.27 m).
+    let out = step(&mut monitor, Point::new(1.6, 0.0), &[]);
+    assert!(out.telemetry.v_held.is_nan(), "{out:?}");
+    assert_eq!(out.telemetry.alarms, Alarms::LYAPUNOV_RISE);
+    assert_eq!(out.decision.status, Status::Hold);
+    assert!(is_zero(&out));
+    // With the Lyapunov check off the same step raises nothing.
+    let off = Checks { v_rise_bounds: f32::INFINITY, ..only_v };
+    let mut monitor = certified(&m, off);
+    let out = step(&mut monitor, Point::new(1.6, 0.0), &[]);
+    assert!(out.telemetry.alarms.is_empty(), "{out:?}");
+}
+
+#[test]
 fn a_rise_within_the_tolerance_is_no_alarm() {
     let owned = model();
     let m = owned.view();

@@ -12,7 +12,7 @@
 //! [`BACKEND`] names the implementation of [`matvec_i8`] in this build. It is
 //! chosen at compile time; the crate is `no_std` and detects no CPU at run time.
 //! - [`Backend::Portable`]: [`portable::matvec_i8`]. Every target, and every
-//!   build without the `simd` feature.
+//!   build without the `simd` or `arm-dsp` feature.
 //! - [`Backend::Avx2`]: the `simd` feature on `x86_64` with AVX2 enabled at
 //!   compile time (`-C target-cpu=native` on such a CPU, or
 //!   `-C target-feature=+avx2`).
