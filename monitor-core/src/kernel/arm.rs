@@ -270,6 +270,14 @@ struct RowLoop {
     skip: usize,
 }
 
+// The asm addresses the fields by these offsets (`[r11, #k]`).
+const _: () = {
+    use core::mem::offset_of;
+    assert!(offset_of!(RowLoop, acc) == 0 && offset_of!(RowLoop, left) == 4);
+    assert!(offset_of!(RowLoop, pairs) == 8 && offset_of!(RowLoop, passes) == 12);
+    assert!(offset_of!(RowLoop, skip) == 16);
+};
+
 /// `acc[o] += Σ_c w[o·n + start + c] · x[start + c]` for the columns `c` of
 /// the whole passes in `pairs`, for every row pair `o, o + 1` that both
 /// `weights` and `acc` hold, in one `asm!` loop: per pass of [`PASS`]
@@ -374,6 +382,14 @@ struct RowLoop2 {
     /// From the end of a row's columns to the same column of the next row.
     skip: usize,
 }
+
+// As for [`RowLoop`].
+const _: () = {
+    use core::mem::offset_of;
+    assert!(offset_of!(RowLoop2, acc) == 0 && offset_of!(RowLoop2, left) == 8);
+    assert!(offset_of!(RowLoop2, pairs) == 12 && offset_of!(RowLoop2, passes) == 16);
+    assert!(offset_of!(RowLoop2, skip) == 20);
+};
 
 /// `acc[k][o] += Σ_c w[o·n + start + c] · x_k[start + c]` for both inputs
 /// `k`, over the columns `c` of the whole passes in `pairs` (interleaved by
