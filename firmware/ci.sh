@@ -51,6 +51,12 @@ elif ! diff -u "$fw/expected/replay.run" "$out/replay.run" > "$out/replay.diff";
 fi
 echo "$(grep -vc '^scene\|^end' "$out/replay.run") decisions equal firmware/expected/replay.run"
 
+step "the DSP kernel against the portable one on QEMU, beyond the replay's shapes"
+# run-qemu.sh built every binary of the crate.
+timeout "${QEMU_TIMEOUT:-120}" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+  -monitor none -serial none -semihosting-config enable=on,target=native \
+  -kernel "$fw/target/thumbv7em-none-eabihf/release/kernel-check"
+
 step "size (llvm-size; fails on >5% growth over firmware/expected/size.txt)"
 python3 "$fw/scripts/fwtool.py" size "$elf" "$fw/expected/size.txt" ${BLESS:+--bless}
 

@@ -1,0 +1,130 @@
+//! The Cortex-M DSP kernel against the portable one, on the target.
+//!
+//! The replay exercises `kernel::matvec_i8` and `kernel::matvec2_i8` only on
+//! the point model's shapes (64 columns, aligned rows). This program runs
+//! both against `kernel::portable::matvec_i8` over the shapes the asm loops
+//! branch on: column counts around the 4-column groups, the 16-column passes
+//! and the 64-column blocks, 0 to 17 rows (odd counts, a single row), weights
+//! at every byte offset (unaligned words), inputs shorter and longer than the
+//! row, a spare accumulator, and fan-ins of several blocks. It prints the
+//! count of cases and mismatches and exits with failure on any mismatch.
+//! `firmware/ci.sh` runs it on QEMU's Cortex-M4.
+#![no_std]
+#![no_main]
+
+use core::panic::PanicInfo;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use monitor_core::kernel::{self, portable};
+
+/// Columns per row: every residue of the loops' 4-, 16- and 64-column steps.
+const COLUMNS: [usize; 36] = [
+    1, 2, 3, 4, 5, 7, 8, 13, 15, 16, 17, 18, 19, 20, 31, 32, 33, 47, 48, 63, 64, 65, 66, 79, 80,
+    96, 127, 128, 129, 130, 143, 192, 200, 255, 256, 257,
+];
+const ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 9, 17];
+/// Fan-ins of several 64-column blocks, with their row counts.
+const WIDE: [(usize, usize); 2] = [(1000, 5), (4099, 3)];
+const MAX_ROWS: usize = 20;
+const MAX_X: usize = 4099;
+
+/// xorshift64: the same weights and inputs on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 16) as u32
+    }
+
+    fn fill_u8(&mut self, out: &mut [u8]) {
+        out.iter_mut().for_each(|b| *b = self.next() as u8);
+    }
+
+    fn fill_i8(&mut self, out: &mut [i8]) {
+        out.iter_mut().for_each(|b| *b = self.next() as i8);
+    }
+
+    fn fill_acc(&mut self, out: &mut [i32]) {
+        out.iter_mut().for_each(|a| *a = self.next() as i32 >> 4);
+    }
+}
+
+/// One shape, single and pair, against the portable kernel: `true` if equal.
+fn check(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&[i32]; 2]) -> bool {
+    let rows = acc[0].len();
+    let mut expected = [[0i32; MAX_ROWS]; 2];
+    let mut got = [[0i32; MAX_ROWS]; 2];
+    for k in 0..2 {
+        expected[k][..rows].copy_from_slice(acc[k]);
+        got[k][..rows].copy_from_slice(acc[k]);
+        portable::matvec_i8(weights, n, x[k], &mut expected[k][..rows]);
+    }
+    let mut single = got[0];
+    kernel::matvec_i8(weights, n, x[0], &mut single[..rows]);
+    let [g0, g1] = &mut got;
+    kernel::matvec2_i8(weights, n, x, [&mut g0[..rows], &mut g1[..rows]]);
+    single == expected[0] && got == expected
+}
+
+#[entry]
+fn main() -> ! {
+    assert!(kernel::BACKEND == kernel::Backend::ArmDsp, "built without the arm-dsp kernel");
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut w = [0u8; 16 * 1024];
+    rng.fill_u8(&mut w);
+    let mut xs = [[0i8; MAX_X]; 2];
+    let (mut cases, mut bad) = (0u32, 0u32);
+    let mut acc = [[0i32; MAX_ROWS]; 2];
+    for &n in &COLUMNS {
+        for &m in &ROWS {
+            for offset in 0..4 {
+                for (shorter, longer) in [(0, 0), (1, 0), (5, 0), (17, 0), (0, 3)] {
+                    let len = (n + longer).saturating_sub(shorter);
+                    xs.iter_mut().for_each(|x| rng.fill_i8(&mut x[..len]));
+                    let weights = &w[offset..offset + n * m + rng.next() as usize % 3];
+                    for spare in [0, 1] {
+                        let rows = (m + spare).min(MAX_ROWS);
+                        acc.iter_mut().for_each(|a| rng.fill_acc(&mut a[..rows]));
+                        cases += 1;
+                        let x = [&xs[0][..len], &xs[1][..len]];
+                        if !check(weights, n, x, [&acc[0][..rows], &acc[1][..rows]]) {
+                            bad += 1;
+                            hprintln!(
+                                "mismatch n={} m={} offset={} x={} acc={}",
+                                n,
+                                m,
+                                offset,
+                                len,
+                                rows
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for &(n, m) in &WIDE {
+        xs.iter_mut().for_each(|x| rng.fill_i8(&mut x[..n]));
+        acc.iter_mut().for_each(|a| rng.fill_acc(&mut a[..m]));
+        cases += 1;
+        let x = [&xs[0][..n], &xs[1][..n]];
+        if !check(&w[1..1 + n * m], n, x, [&acc[0][..m], &acc[1][..m]]) {
+            bad += 1;
+            hprintln!("mismatch n={} m={}", n, m);
+        }
+    }
+    hprintln!("kernel check: {} cases, {} mismatches", cases, bad);
+    debug::exit(if bad == 0 { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    loop {}
+}
+
+#[panic_handler]
+fn panic(info: &PanicInfo) -> ! {
+    hprintln!("panic: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}
