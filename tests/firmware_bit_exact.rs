@@ -1,8 +1,10 @@
 //! The firmware decides bit for bit as the host does.
 //!
 //! The host replays the firmware's recorded scenario (the same source files,
-//! included with `#[path]`) through monitor-core and must print exactly the
-//! lines of `firmware/expected/replay.run`, the golden output of the QEMU run.
+//! included with `#[path]`) through monitor-core, the point scenes through the
+//! shipped point model and then the sweeping scenes through the shipped
+//! sweeping model, and must print exactly the lines of
+//! `firmware/expected/replay.run`, the golden output of the QEMU run.
 //! When `qemu-system-arm` is installed, the test also builds the firmware,
 //! boots it on QEMU's `mps2-an386` (Cortex-M4F) and requires its decision
 //! lines to equal the host's byte for byte; without QEMU that part is skipped
@@ -20,6 +22,9 @@ mod scenario;
 #[allow(dead_code)]
 #[path = "../firmware/src/generated/scenes.rs"]
 mod scenes;
+#[allow(dead_code)]
+#[path = "../models/sweeping.rs"]
+mod sweeping;
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -50,6 +55,12 @@ impl Probe for Host {
 fn host_replay() -> Host {
     let mut host = Host::default();
     scenario::replay(&model::MODEL, scenes::SEARCH, &scenes::SCENES, &mut host);
+    scenario::replay(
+        &sweeping::MODEL,
+        scenes::SWEEPING_SEARCH,
+        &scenes::SWEEPING_SCENES,
+        &mut host,
+    );
     host
 }
 
@@ -177,13 +188,19 @@ fn decisions_are_bit_exact_with_the_firmware() {
     );
 }
 
+/// Every scene's name and step count, in the order of the replay.
+fn scene_lengths() -> impl Iterator<Item = (&'static str, usize)> {
+    let point = scenes::SCENES.iter().map(|s| (s.name, s.steps.len()));
+    point.chain(scenes::SWEEPING_SCENES.iter().map(|s| (s.name, s.steps.len())))
+}
+
 fn outputs_of(host: &Host, scene: &str) -> Vec<StepOutput> {
     let mut at = 0;
-    for s in &scenes::SCENES {
-        if s.name == scene {
-            return host.outputs[at..at + s.steps.len()].to_vec();
+    for (name, len) in scene_lengths() {
+        if name == scene {
+            return host.outputs[at..at + len].to_vec();
         }
-        at += s.steps.len();
+        at += len;
     }
     panic!("no scene {scene}");
 }
@@ -191,7 +208,7 @@ fn outputs_of(host: &Host, scene: &str) -> Vec<StepOutput> {
 #[test]
 fn scenario_covers_the_required_cases() {
     let host = host_replay();
-    assert_eq!(host.outputs.len(), scenes::SCENES.iter().map(|s| s.steps.len()).sum::<usize>());
+    assert_eq!(host.outputs.len(), scene_lengths().map(|(_, len)| len).sum::<usize>());
 
     let faults = outputs_of(&host, "faults");
     let status: Vec<Status> = faults.iter().map(|o| o.decision.status).collect();
@@ -233,6 +250,28 @@ fn scenario_covers_the_required_cases() {
     assert_eq!(scenes::SCENES[3].steps[0].hazards.len(), 128);
     let worst = outputs_of(&host, "worst");
     assert!(worst[1..].iter().all(|o| o.telemetry.v_held.is_finite()), "K + 1 evaluations");
+
+    let sweeping_worst = outputs_of(&host, "sweeping_worst");
+    let candidates = scenes::SWEEPING_SEARCH.candidates;
+    assert_eq!(candidates, 20);
+    for (k, out) in sweeping_worst.iter().enumerate() {
+        let t = &out.telemetry;
+        assert_eq!(out.decision.status, Status::Tracking, "sweeping_worst:{k}");
+        assert_eq!((t.candidates, t.v_evaluations), (candidates, candidates), "sweeping_worst:{k}");
+        assert_eq!(t.hazard_tests, u32::from(candidates) * 128, "sweeping_worst:{k}");
+    }
+    assert!(sweeping_worst[1..].iter().all(|o| o.telemetry.v_held.is_finite()));
+    let scene = &scenes::SWEEPING_SCENES[0];
+    assert_eq!((scene.name, scene.path.len()), ("sweeping_worst", scenario::MAX_WAYPOINTS));
+    assert!(scene.steps.iter().all(|s| s.hazards.len() == 128));
+
+    let sweeping_faults = outputs_of(&host, "sweeping_faults");
+    let status: Vec<Status> = sweeping_faults.iter().map(|o| o.decision.status).collect();
+    assert_eq!(status[0], Status::Tracking);
+    assert_eq!(status[1], Status::Fault(FaultReason::NonFinitePosition));
+    assert_eq!(status[2], Status::Fault(FaultReason::PositionOutOfRange));
+    assert_eq!(status[3], Status::Tracking);
+    assert_eq!(sweeping_faults[3].telemetry.step, 2, "a fault changes no state");
 
     let alarms = outputs_of(&host, "alarms");
     let flags: Vec<Alarms> = alarms.iter().map(|o| o.telemetry.alarms).collect();

@@ -24,12 +24,23 @@
 //!   V-evaluated, 128 hazards all measured for every candidate, a certified
 //!   sink whose V the checks evaluate too, and the policy run; the generator
 //!   asserts it on the host monitor's telemetry.
+//!
+//! The shipped sweeping model, `models/sweeping.rs`, runs after them with the
+//! sweeping robot's line search (δ = 5 mm, 20 candidates), in the same
+//! firmware monitor type:
+//! - `sweeping_worst`: its worst case, a 64-waypoint path, all 20 candidates
+//!   V-evaluated, 128 hazards measured for each, the nearest candidate the
+//!   only safe one (visited last), and from the second step a certified sink
+//!   whose V the checks evaluate too; asserted as for `worst`.
+//! - `sweeping_faults`: a NaN position and one outside the workspace between
+//!   valid steps, the sweeping model's fault paths, which change no state.
 
+use std::f32::consts::FRAC_1_SQRT_2;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use monitor_core::{Alarms, Checks, Monitor, Point, Status, StepInput, StepOutput};
+use monitor_core::{Alarms, Checks, Model, Monitor, Point, Status, StepInput, StepOutput};
 use sim_harness::analytic::search_config;
 use sim_harness::board::{Board, BoardMonitor, Hardware};
 use sim_harness::map::{Level, Map};
@@ -39,6 +50,8 @@ use sim_harness::shipped::planner_margin;
 
 #[path = "../models/point.rs"]
 mod point;
+#[path = "../models/sweeping.rs"]
+mod sweeping;
 
 use point::MODEL;
 
@@ -56,7 +69,9 @@ type FwMonitor = Monitor<'static, 64, 49, 64>;
 #[derive(Clone)]
 struct StepData {
     position: [f32; 2],
-    intrinsic: [f32; INTRINSIC],
+    /// As wide as the scene's model takes: [`INTRINSIC`] for the point robot,
+    /// none for the sweeping robot.
+    intrinsic: Vec<f32>,
     /// Index into the scene's hazard sets.
     hazards: usize,
     note: Option<&'static str>,
@@ -65,6 +80,8 @@ struct StepData {
 #[derive(Clone)]
 struct SceneData {
     name: &'static str,
+    /// The robot whose shipped model and line search run the scene.
+    robot: RobotKind,
     path: Vec<[f32; 2]>,
     /// Named hazard sets, referenced by the steps.
     hazard_sets: Vec<(&'static str, Vec<[f32; 2]>)>,
@@ -77,10 +94,20 @@ fn points(list: &[[f32; 2]]) -> Vec<Point> {
     list.iter().map(|q| Point::new(q[0], q[1])).collect()
 }
 
+/// The shipped model the firmware embeds for `robot`.
+fn model_of(robot: RobotKind) -> &'static Model<'static> {
+    match robot {
+        RobotKind::Point => &MODEL,
+        RobotKind::Sweeping => &sweeping::MODEL,
+        RobotKind::Car => panic!("the firmware embeds no car model"),
+    }
+}
+
 /// The host monitor's outputs over `scene`, with the firmware's capacities.
 fn run_scene(scene: &SceneData) -> Vec<StepOutput> {
-    let search = search_config(RobotKind::Point);
-    let mut monitor = FwMonitor::new(&MODEL, search).expect("the model fits the firmware");
+    let search = search_config(scene.robot);
+    let mut monitor =
+        FwMonitor::new(model_of(scene.robot), search).expect("the model fits the firmware");
     monitor.set_checks(scene.checks).expect("valid checks");
     monitor.set_path(&points(&scene.path)).expect("the path fits the firmware");
     let hazards: Vec<Vec<Point>> = scene.hazard_sets.iter().map(|(_, set)| points(set)).collect();
@@ -97,7 +124,8 @@ fn run_scene(scene: &SceneData) -> Vec<StepOutput> {
         .collect()
 }
 
-fn step(position: [f32; 2], intrinsic: [f32; INTRINSIC], note: &'static str) -> StepData {
+fn step(position: [f32; 2], intrinsic: &[f32], note: &'static str) -> StepData {
+    let intrinsic = intrinsic.to_vec();
     StepData { position, intrinsic, hazards: 0, note: (!note.is_empty()).then_some(note) }
 }
 
@@ -153,7 +181,7 @@ fn closed_loop() -> (SceneData, Vec<StepOutput>) {
         let out = board.period();
         let arrived = out.decision.status == Status::Reached;
         let note = if arrived && reached == 0 { "at the goal" } else { "" };
-        steps.push(step(position, intrinsic, note));
+        steps.push(step(position, &intrinsic, note));
         outputs.push(out);
         reached += usize::from(arrived);
         assert!(!map.in_collision(board.robot().position()), "track: collision");
@@ -161,6 +189,7 @@ fn closed_loop() -> (SceneData, Vec<StepOutput>) {
     let hazards = map.hazards().iter().map(|h| h.map(|c| c as f32)).collect();
     let scene = SceneData {
         name: "track",
+        robot: kind,
         path,
         hazard_sets: vec![("HAZARDS", hazards)],
         steps,
@@ -185,13 +214,19 @@ fn track_scene() -> SceneData {
     scene
 }
 
+/// The intrinsic observations of the point robot's `track` run, step by step.
+fn readings(track: &SceneData) -> Vec<[f32; INTRINSIC]> {
+    let width = |s: &StepData| s.intrinsic.as_slice().try_into().expect("point observations");
+    track.steps.iter().map(width).collect()
+}
+
 fn faults_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
     let hazards = vec![[1.0, 1.5], [1.5, -1.6], [3.0, 0.2]];
     let mut with_inf = hazards.clone();
     with_inf.push([f32::INFINITY, 0.5]);
     let mut with_nan = hazards.clone();
     with_nan.push([0.5, f32::NAN]);
-    let normal = |k: usize, x: f32| step([x, 0.1], readings[k], "");
+    let normal = |k: usize, x: f32| step([x, 0.1], &readings[k], "");
     let faulty = |k: usize, x: f32, note, fault: &dyn Fn(&mut StepData)| {
         let mut s = normal(k, x);
         fault(&mut s);
@@ -216,6 +251,7 @@ fn faults_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
     ];
     SceneData {
         name: "faults",
+        robot: RobotKind::Point,
         path: vec![[0.0, 0.0], [2.0, 0.0]],
         hazard_sets: vec![("HAZARDS", hazards), ("WITH_INF", with_inf), ("WITH_NAN", with_nan)],
         steps,
@@ -236,11 +272,12 @@ fn hold_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
                 6 => ([0.0, 0.05], 0, Some("the wall is gone: tracking again")),
                 _ => ([0.02, 0.05], 0, None),
             };
-            StepData { position, intrinsic: readings[k], hazards, note }
+            StepData { position, intrinsic: readings[k].to_vec(), hazards, note }
         })
         .collect();
     SceneData {
         name: "hold",
+        robot: RobotKind::Point,
         path: vec![[0.0, 0.0], [3.0, 0.0]],
         hazard_sets: vec![("NONE", vec![]), ("WALL", wall)],
         steps,
@@ -256,19 +293,20 @@ fn alarms_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
     let start = readings[0];
     let mut scene = SceneData {
         name: "alarms",
+        robot: RobotKind::Point,
         // Short enough that the sink reaches the end, which is certified anew
         // at every step, before its goal vector leaves the int8 range.
         path: vec![[0.0, 0.0], [0.6, 0.0]],
         hazard_sets: vec![("HAZARDS", vec![[1.0, 1.5], [1.5, -1.6]])],
-        steps: vec![step([0.0, 0.0], start, "a sink is certified")],
+        steps: vec![step([0.0, 0.0], &start, "a sink is certified")],
         checks: Checks::DEFAULT,
     };
     // Sideways beyond the certified circle, whatever radius the model gives it.
     let radius = run_scene(&scene)[0].decision.radius;
     scene.steps.extend([
-        step([0.0, radius + 0.2], start, "pushed sideways: outside the certified circle"),
-        step([0.0, radius + 0.1], start, "still outside: the fallback lasts"),
-        step([0.0, 0.0], start, "back where it was certified: no alarm"),
+        step([0.0, radius + 0.2], &start, "pushed sideways: outside the certified circle"),
+        step([0.0, radius + 0.1], &start, "still outside: the fallback lasts"),
+        step([0.0, 0.0], &start, "back where it was certified: no alarm"),
     ]);
     // A velocimeter reading that raises V of the same sink, the robot in
     // place: the first of a grid over its planar axes, inside their int8 range.
@@ -282,15 +320,15 @@ fn alarms_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
         })
         .find(|&intrinsic| {
             let mut trial = scene.clone();
-            trial.steps.push(step([0.0, 0.0], intrinsic, ""));
+            trial.steps.push(step([0.0, 0.0], &intrinsic, ""));
             let last = run_scene(&trial).pop().expect("steps");
             last.telemetry.alarms == Alarms::LYAPUNOV_RISE
         })
         .expect("a reading that raises V");
     scene.steps.extend([
-        step([0.0, 0.0], risen, "the intrinsic observation raises V: alarm"),
-        step([0.0, 0.0], risen, "unchanged: the fallback lasts"),
-        step([0.0, 0.0], start, "the observation of the certificate again: no alarm"),
+        step([0.0, 0.0], &risen, "the intrinsic observation raises V: alarm"),
+        step([0.0, 0.0], &risen, "unchanged: the fallback lasts"),
+        step([0.0, 0.0], &start, "the observation of the certificate again: no alarm"),
     ]);
     // The policy drives, the reading repeats: the alarm on the
     // `frozen_steps`-th repeat, latched until the reading changes.
@@ -301,9 +339,9 @@ fn alarms_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
             std::cmp::Ordering::Equal => "the reading repeated while the policy drove: alarm",
             std::cmp::Ordering::Greater => "the same reading: the alarm is latched",
         };
-        scene.steps.push(step([0.0, 0.0], start, note));
+        scene.steps.push(step([0.0, 0.0], &start, note));
     }
-    scene.steps.push(step([0.01, 0.0], start, "a new reading: no alarm"));
+    scene.steps.push(step([0.01, 0.0], &start, "a new reading: no alarm"));
     scene
 }
 
@@ -332,6 +370,7 @@ fn worst_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
     let hazards: Vec<[f32; 2]> = std::iter::once(WORST_HAZARD).chain(ring).collect();
     let mut scene = SceneData {
         name: "worst",
+        robot: RobotKind::Point,
         path,
         hazard_sets: Vec::new(),
         steps: Vec::new(),
@@ -345,38 +384,121 @@ fn worst_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
         let moved = |p: [f32; 2]| [p[0] + shift[0], p[1] + shift[1]];
         scene.hazard_sets.push((name, hazards.iter().copied().map(moved).collect()));
         let note = if k == 0 { "the worst case: K = 49 candidates, 128 hazards" } else { "" };
-        scene.steps.push(StepData { hazards: k, ..step(moved(WORST_START), readings[0], note) });
+        scene.steps.push(StepData { hazards: k, ..step(moved(WORST_START), &readings[0], note) });
         let outputs = run_scene(&scene);
         let sink = outputs[k].decision.sink;
         let before = k.checked_sub(1).map_or(Point::new(0.0, 0.0), |j| outputs[j].decision.sink);
-        assert_worst_case(k, &outputs[k], &before);
+        assert_worst_case(&scene, k, &outputs[k], &before);
         shift = [sink.x, sink.y];
     }
     scene
 }
 
-/// Step `k` of the `worst` scene, whose sink was `before`, is the worst case.
-fn assert_worst_case(k: usize, out: &StepOutput, before: &Point) {
-    let t = &out.telemetry;
-    assert_eq!(out.decision.status, Status::Tracking, "worst:{k} {out:?}");
-    assert_eq!((t.candidates, t.v_evaluations), (49, 49), "worst:{k} {out:?}");
-    assert_eq!(t.hazard_tests, 49 * 128, "worst:{k} {out:?}");
-    let advance = (out.decision.sink - before).norm();
-    let step = search_config(RobotKind::Point).step;
-    assert!(advance > 0.0 && advance <= step, "worst:{k}: not the nearest candidate {out:?}");
-    assert!(k == 0 || (t.v_held.is_finite() && t.alarms.is_empty()), "worst:{k} {out:?}");
+/// Where the robot starts in the `sweeping_worst` scene: 5 mm behind the
+/// path's start, along its diagonal.
+const SWEEPING_WORST_START: [f32; 2] = [-0.005 * FRAC_1_SQRT_2, -0.005 * FRAC_1_SQRT_2];
+/// The one near hazard of the `sweeping_worst` scene, 0.26 m behind the robot
+/// and 27° off the path's line. The sweeping model's radius is the L1 norm
+/// of the goal vector rounded up to a table key, above the candidate's reach
+/// along the diagonal, and exceeds it by more the further the candidate: the
+/// hazard lies between reach and radius for every candidate but the nearest
+/// (found by a search over hazard positions; the assertions of
+/// [`sweeping_worst_scene`] hold the scene to it).
+const SWEEPING_WORST_HAZARD: [f32; 2] = [-0.25143, -0.08194];
+
+/// The sweeping worst case, step after step: all 20 candidates V-evaluated,
+/// 128 hazards measured for each, the nearest candidate the only safe one, so
+/// it is visited last and the policy runs on it, and from the second step a
+/// certified sink whose V the checks evaluate too.
+fn sweeping_worst_scene() -> SceneData {
+    // The longest path along the diagonal, waypoints 4 mm apart with a 1 mm
+    // zigzag across it, so that every candidate crosses a waypoint; 127
+    // hazards ringing it 3 m away, inside the workspace, and the near one.
+    let path: Vec<[f32; 2]> = (0..64)
+        .map(|i| {
+            let along = i as f32 * 0.004;
+            let across = if i % 2 == 0 { 0.0 } else { 0.001 };
+            [(along + across) * FRAC_1_SQRT_2, (along - across) * FRAC_1_SQRT_2]
+        })
+        .collect();
+    let ring = (1..128).map(|i| {
+        let a = f64::from(i) * std::f64::consts::TAU / 128.0;
+        [(3.0 * a.cos()) as f32, (3.0 * a.sin()) as f32]
+    });
+    let hazards: Vec<[f32; 2]> = std::iter::once(SWEEPING_WORST_HAZARD).chain(ring).collect();
+    let mut scene = SceneData {
+        name: "sweeping_worst",
+        robot: RobotKind::Sweeping,
+        path,
+        hazard_sets: Vec::new(),
+        steps: Vec::new(),
+        checks: Checks::DEFAULT,
+    };
+    // As in `worst`: the robot and the hazards move with the sink.
+    let names = ["HAZARDS_0", "HAZARDS_1", "HAZARDS_2"];
+    let mut shift = [0.0f32; 2];
+    for (k, name) in names.into_iter().enumerate() {
+        let moved = |p: [f32; 2]| [p[0] + shift[0], p[1] + shift[1]];
+        scene.hazard_sets.push((name, hazards.iter().copied().map(moved).collect()));
+        let note = if k == 0 { "the sweeping worst case: 20 candidates, 128 hazards" } else { "" };
+        let at = step(moved(SWEEPING_WORST_START), &[], note);
+        scene.steps.push(StepData { hazards: k, ..at });
+        let outputs = run_scene(&scene);
+        let sink = outputs[k].decision.sink;
+        let before = k.checked_sub(1).map_or(Point::new(0.0, 0.0), |j| outputs[j].decision.sink);
+        assert_worst_case(&scene, k, &outputs[k], &before);
+        shift = [sink.x, sink.y];
+    }
+    scene
 }
 
-fn scenes() -> Vec<SceneData> {
+/// The sweeping model's fault paths: a fault between two valid steps changes
+/// no state.
+fn sweeping_faults_scene() -> SceneData {
+    let normal = |x: f32, note| step([x, 0.0], &[], note);
+    SceneData {
+        name: "sweeping_faults",
+        robot: RobotKind::Sweeping,
+        path: vec![[0.0, 0.0], [0.5, 0.0]],
+        hazard_sets: vec![("HAZARDS", vec![[0.3, 0.4], [-0.2, -0.45]])],
+        steps: vec![
+            normal(-0.01, ""),
+            step([f32::NAN, 0.0], &[], "NaN position"),
+            normal(5.5, "position outside the workspace bound"),
+            normal(-0.005, "valid again: the faults changed no state"),
+        ],
+        checks: Checks::DEFAULT,
+    }
+}
+
+/// Step `k` of the worst-case `scene` of its robot, whose sink was `before`,
+/// is the worst case: every candidate V-evaluated and measured against 128
+/// hazards, the nearest one chosen, and from the second step the checks'
+/// evaluation of the certified sink.
+fn assert_worst_case(scene: &SceneData, k: usize, out: &StepOutput, before: &Point) {
+    let (name, t) = (scene.name, &out.telemetry);
+    let search = search_config(scene.robot);
+    let all = search.candidates;
+    assert_eq!(out.decision.status, Status::Tracking, "{name}:{k} {out:?}");
+    assert_eq!((t.candidates, t.v_evaluations), (all, all), "{name}:{k} {out:?}");
+    assert_eq!(t.hazard_tests, u32::from(all) * 128, "{name}:{k} {out:?}");
+    let advance = (out.decision.sink - before).norm();
+    assert!(advance > 0.0 && advance <= search.step, "{name}:{k}: not the nearest {out:?}");
+    assert!(k == 0 || (t.v_held.is_finite() && t.alarms.is_empty()), "{name}:{k} {out:?}");
+}
+
+/// The point scenes, then the sweeping robot's.
+fn scenes() -> (Vec<SceneData>, Vec<SceneData>) {
     let track = track_scene();
-    let readings: Vec<[f32; INTRINSIC]> = track.steps.iter().map(|s| s.intrinsic).collect();
-    vec![
+    let readings = readings(&track);
+    let point = vec![
         track,
         faults_scene(&readings),
         hold_scene(&readings),
         worst_scene(&readings),
         alarms_scene(&readings),
-    ]
+    ];
+    (point, vec![sweeping_worst_scene(), sweeping_faults_scene()])
 }
 
 // ---------------------------------------------------------------- rendering
@@ -389,76 +511,62 @@ fn render_point(p: [f32; 2]) -> String {
     format!("p(0x{:08x}, 0x{:08x})", p[0].to_bits(), p[1].to_bits())
 }
 
-fn render_scenes(scenes: &[SceneData]) -> String {
+fn render_scenes(point_scenes: &[SceneData], sweeping_scenes: &[SceneData]) -> String {
     let mut out = String::new();
     writeln!(out, "//! {GENERATED_BY}").unwrap();
-    let trained = &point::PROVENANCE;
+    let (trained, analytic) = (&point::PROVENANCE, &sweeping::PROVENANCE);
     writeln!(
         out,
         "//!\n//! The recorded scenario of the shipped {} model (`models/point.rs`, trained\n\
          //! with seed {} at commit {}):\n\
-         //! {} scenes of step inputs (see `tests/firmware_codegen.rs`).\n\
+         //! {} scenes of step inputs (see `tests/firmware_codegen.rs`), then {} of the\n\
+         //! shipped {} model (`models/sweeping.rs`, written by\n\
+         //! {}).\n\
          //! Every `f32` is written as its IEEE bits.\n",
         point::ROBOT,
         trained.seed,
         trained.commit,
-        scenes.len()
+        point_scenes.len(),
+        sweeping_scenes.len(),
+        sweeping::ROBOT,
+        analytic.created_by,
     )
     .unwrap();
-    out.push_str("use monitor_core::{Checks, Point, SearchConfig};\n\nuse crate::scenario::{INTRINSIC, Scene, Step};\n\n");
+    out.push_str(
+        "use monitor_core::{Checks, Point, SearchConfig};\n\n\
+         use crate::scenario::{Scene, Step};\n\n",
+    );
     out.push_str(
         "const fn p(x: u32, y: u32) -> Point {\n    Point::new(f32::from_bits(x), f32::from_bits(y))\n}\n\n\
-         const fn obs(bits: [u32; INTRINSIC]) -> [f32; INTRINSIC] {\n    let mut out = [0.0; INTRINSIC];\n    let mut i = 0;\n    \
-         while i < INTRINSIC {\n        out[i] = f32::from_bits(bits[i]);\n        i += 1;\n    }\n    out\n}\n\n",
+         const fn obs<const N: usize>(bits: [u32; N]) -> [f32; N] {\n    let mut out = [0.0; N];\n    let mut i = 0;\n    \
+         while i < N {\n        out[i] = f32::from_bits(bits[i]);\n        i += 1;\n    }\n    out\n}\n\n",
     );
-    let search = search_config(RobotKind::Point);
+    render_search(&mut out, "SEARCH", "the point scenes", RobotKind::Point);
+    render_search(&mut out, "SWEEPING_SEARCH", "the sweeping scenes", RobotKind::Sweeping);
+    render_set(&mut out, "SCENES", "The point scenes", point_scenes);
+    render_set(&mut out, "SWEEPING_SCENES", "The sweeping scenes", sweeping_scenes);
+    out
+}
+
+/// The line search of `robot` as the static `name`.
+fn render_search(out: &mut String, name: &str, of: &str, robot: RobotKind) {
+    let search = search_config(robot);
     let (step, candidates) = (search.step, search.candidates);
-    writeln!(out, "/// The line search of every scene: δ = {step} m, K = {candidates}.").unwrap();
+    writeln!(out, "/// The line search of {of}: δ = {step} m, K = {candidates}.").unwrap();
     writeln!(
         out,
-        "pub static SEARCH: SearchConfig = SearchConfig {{ step: {}, candidates: {candidates} }};\n",
+        "pub static {name}: SearchConfig = SearchConfig {{ step: {}, candidates: {candidates} }};\n",
         bits(step)
     )
     .unwrap();
+}
+
+/// The statics of `scenes` and their list `name`.
+fn render_set(out: &mut String, name: &str, doc: &str, scenes: &[SceneData]) {
     for scene in scenes {
-        let upper = scene.name.to_uppercase();
-        let points: Vec<String> = scene.path.iter().map(|&q| render_point(q)).collect();
-        writeln!(
-            out,
-            "static {upper}_PATH: [Point; {}] = [{}];\n",
-            points.len(),
-            points.join(", ")
-        )
-        .unwrap();
-        for (name, set) in &scene.hazard_sets {
-            let points: Vec<String> = set.iter().map(|&q| render_point(q)).collect();
-            writeln!(
-                out,
-                "static {upper}_{name}: [Point; {}] = [{}];\n",
-                points.len(),
-                points.join(", ")
-            )
-            .unwrap();
-        }
-        writeln!(out, "static {upper}_STEPS: [Step; {}] = [", scene.steps.len()).unwrap();
-        for (k, step) in scene.steps.iter().enumerate() {
-            if let Some(note) = step.note {
-                writeln!(out, "// {k}: {note}").unwrap();
-            }
-            let obs: Vec<String> =
-                step.intrinsic.iter().map(|x| format!("0x{:08x}", x.to_bits())).collect();
-            writeln!(
-                out,
-                "Step {{ position: {}, intrinsic: obs([{}]), hazards: &{upper}_{} }},",
-                render_point(step.position),
-                obs.join(", "),
-                scene.hazard_sets[step.hazards].0
-            )
-            .unwrap();
-        }
-        out.push_str("];\n\n");
+        render_scene(out, scene);
     }
-    writeln!(out, "/// The scenes, replayed in order.").unwrap();
+    writeln!(out, "/// {doc}, replayed in order.").unwrap();
     let values: Vec<String> = scenes
         .iter()
         .map(|s| {
@@ -472,9 +580,42 @@ fn render_scenes(scenes: &[SceneData]) -> String {
             )
         })
         .collect();
-    writeln!(out, "pub static SCENES: [Scene; {}] = [{}];", scenes.len(), values.join(", "))
+    writeln!(out, "pub static {name}: [Scene; {}] = [{}];\n", scenes.len(), values.join(", "))
         .unwrap();
-    out
+}
+
+fn render_scene(out: &mut String, scene: &SceneData) {
+    let upper = scene.name.to_uppercase();
+    let points: Vec<String> = scene.path.iter().map(|&q| render_point(q)).collect();
+    writeln!(out, "static {upper}_PATH: [Point; {}] = [{}];\n", points.len(), points.join(", "))
+        .unwrap();
+    for (name, set) in &scene.hazard_sets {
+        let points: Vec<String> = set.iter().map(|&q| render_point(q)).collect();
+        writeln!(
+            out,
+            "static {upper}_{name}: [Point; {}] = [{}];\n",
+            points.len(),
+            points.join(", ")
+        )
+        .unwrap();
+    }
+    writeln!(out, "static {upper}_STEPS: [Step; {}] = [", scene.steps.len()).unwrap();
+    for (k, step) in scene.steps.iter().enumerate() {
+        if let Some(note) = step.note {
+            writeln!(out, "// {k}: {note}").unwrap();
+        }
+        let obs: Vec<String> =
+            step.intrinsic.iter().map(|x| format!("0x{:08x}", x.to_bits())).collect();
+        writeln!(
+            out,
+            "Step {{ position: {}, intrinsic: &obs([{}]), hazards: &{upper}_{} }},",
+            render_point(step.position),
+            obs.join(", "),
+            scene.hazard_sets[step.hazards].0
+        )
+        .unwrap();
+    }
+    out.push_str("];\n\n");
 }
 
 // ---------------------------------------------------------------- the checks
@@ -513,7 +654,8 @@ fn check_or_bless(path: &Path, fresh: &str) {
 
 /// The scene data, as the firmware embeds it.
 fn generate() -> String {
-    rustfmt(&render_scenes(&scenes()))
+    let (point, sweeping) = scenes();
+    rustfmt(&render_scenes(&point, &sweeping))
 }
 
 #[test]
@@ -525,7 +667,7 @@ fn generated_firmware_data_is_fresh() {
 #[test]
 fn the_alarms_scene_raises_each_alarm_and_clears_it() {
     let track = track_scene();
-    let readings: Vec<[f32; INTRINSIC]> = track.steps.iter().map(|s| s.intrinsic).collect();
+    let readings = readings(&track);
     let outputs = run_scene(&alarms_scene(&readings));
     for flag in [Alarms::OUTSIDE_CIRCLE, Alarms::LYAPUNOV_RISE, Alarms::POSITION_FROZEN] {
         assert!(outputs.iter().any(|o| o.telemetry.alarms.contains(flag)), "no {flag:?}");
@@ -540,9 +682,12 @@ fn generation_is_deterministic() {
 }
 
 #[test]
-fn the_embedded_model_is_the_point_robots() {
+fn the_embedded_models_are_the_point_and_sweeping_robots() {
     assert_eq!(point::ROBOT, RobotKind::Point.name());
     assert_eq!(point::OBSERVATION.len(), 2 + INTRINSIC);
     assert_eq!(point::OBSERVATION[2 + VELOCIMETER], "velocimeter.0");
     MODEL.validate().unwrap();
+    assert_eq!(sweeping::ROBOT, RobotKind::Sweeping.name());
+    assert_eq!(sweeping::OBSERVATION, ["goal.x", "goal.y"]);
+    sweeping::MODEL.validate().unwrap();
 }

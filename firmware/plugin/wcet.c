@@ -58,7 +58,7 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_version = 1;
 /* ---- end of the API subset ---- */
 
 #define MAX_WINDOWS 1024      /* windows counted */
-#define MAX_HIST 256          /* windows with a histogram */
+#define MAX_HIST 512          /* windows with a histogram: all of the replay's */
 #define CODE_LIMIT 0x00400000 /* ZBT SSRAM1: where the image runs */
 #define MAX_SLOTS 32768       /* distinct instruction addresses */
 

@@ -32,6 +32,11 @@ CLOCK_HZ = 168_000_000
 # MACs of one Lyapunov evaluation with the shared first-layer partial:
 # goal columns of layer 0 (64 x 2), layer 1 (64 x 64), output (1 x 64).
 V_MACS = 64 * 2 + 64 * 64 + 64
+# The worst-case scene of each robot: its robot, scene name and line search.
+WORST_SCENES = (
+    ("point", "worst", "K=49 all evaluated"),
+    ("sweeping", "sweeping_worst", "K=20 all evaluated"),
+)
 PANIC_PATTERNS = (
     "panic",
     "unwrap_failed",
@@ -450,17 +455,19 @@ def cmd_wcet(args):
         f"{v[2]} instructions, est. {v[3]} cycles upper / {v[4]} lower "
         f"= {v[3] / V_MACS:.2f} / {v[4] / V_MACS:.2f} cycles per MAC (architectural limit 0.5 with SMLAD)"
     )
-    # A certified sink adds the runtime checks' V evaluation: the worst case
-    # is the largest step of the scene, not its first.
-    worst = sorted((r for r in rows if r[1].startswith("worst:")), key=lambda r: -r[2])
     steps = [r for r in rows if r[0] >= 2]
     if steps:
         top = max(steps, key=lambda r: r[2])
         print(f"largest step: {top[1]}: {top[2]} instructions")
-    if worst:
+    for robot, scene, search in WORST_SCENES:
+        # A certified sink adds the runtime checks' V evaluation: the worst
+        # case is the largest step of the scene, not its first.
+        worst = sorted((r for r in rows if r[1].startswith(scene + ":")), key=lambda r: -r[2])
+        if not worst:
+            continue
         w = worst[0]
         print(
-            f"point worst case ({w[1].split()[0]}: K=49 all evaluated, 128 hazards): {w[2]} instructions "
+            f"{robot} worst case ({w[1].split()[0]}: {search}, 128 hazards): {w[2]} instructions "
             f"({w[2] - overhead} without markers), est. {w[3]} cycles upper / {w[4]} lower "
             f"= {w[3] / CLOCK_HZ * 1e6:.0f} / {w[4] / CLOCK_HZ * 1e6:.0f} us at 168 MHz, stack {w[5]} B"
         )

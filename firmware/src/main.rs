@@ -1,10 +1,12 @@
 //! monitor-core on a Cortex-M4F: replays the recorded scenario of
-//! [`scenes`] through the shipped point [`model`] and prints every decision
+//! [`scenes`] through the shipped point [`model`], then the sweeping robot's
+//! scenes through the shipped [`sweeping`] model, and prints every decision
 //! over semihosting, in the format of [`scenario`].
 //!
-//! The model is `models/point.rs` as codegen writes it from
-//! `models/point.mfnl`, the file a user flashes, so the numbers measured here
-//! are those of the trained model.
+//! The models are `models/point.rs` and `models/sweeping.rs` as codegen
+//! writes them from their `.mfnl` bundles, the files a user flashes, so the
+//! numbers measured here are those of the shipped models. Both monitors share
+//! one [`FwMonitor`] type, so one [`mfnlc_fw_step`] measures both robots.
 //!
 //! Runs on QEMU's `mps2-an386` (`firmware/run-qemu.sh`) and, unchanged except
 //! for `memory.x`, on a real Cortex-M4F board with a debugger attached.
@@ -13,8 +15,8 @@
 //! - Every step runs between the markers [`wcet_start`] and [`wcet_end`], which
 //!   the QEMU plugin in `firmware/plugin/` uses to count the instructions of one
 //!   step. Window 0 brackets nothing (the marker overhead), window 1 one
-//!   Lyapunov evaluation (one candidate), windows 2.. the scenario's steps in
-//!   order.
+//!   Lyapunov evaluation of the point model (one candidate), windows 2.. the
+//!   scenario's steps in order, the point scenes first.
 //! - The DWT cycle counter is read around every step and printed; it reads 0
 //!   on QEMU 7.2, and gives real cycles on hardware.
 //! - The stack below the step's caller is painted before every step and
@@ -29,6 +31,8 @@ mod model;
 mod scenario;
 #[path = "generated/scenes.rs"]
 mod scenes;
+#[path = "../../models/sweeping.rs"]
+mod sweeping;
 
 use core::panic::PanicInfo;
 
@@ -36,12 +40,16 @@ use cortex_m::peripheral::{DWT, Peripherals};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
 use cortex_m_semihosting::hio;
+use monitor_core::bundle::Provenance;
 use monitor_core::{StepInput, StepOutput};
 use scenario::{FwMonitor, Line, Probe};
 
-// The scenario's observation width is the model's, goal vector aside.
+// The scenario's observation widths are the models', goal vector aside.
 const _: () =
     assert!(model::OBSERVATION.len() == monitor_core::qmlp::GOAL_DIMS + scenario::INTRINSIC);
+const _: () = assert!(
+    sweeping::OBSERVATION.len() == monitor_core::qmlp::GOAL_DIMS + scenario::SWEEPING_INTRINSIC
+);
 
 /// Start of a measured window. Never inlined, so its address is a marker.
 #[unsafe(no_mangle)]
@@ -176,11 +184,10 @@ fn calibration_windows(fw: &mut Firmware) {
     fw.window = 2;
 }
 
-/// Which model the measurements are of: its robot and training run.
-fn model_line(fw: &mut Firmware) {
-    let trained = &model::PROVENANCE;
+/// Which model the measurements that follow are of: its robot and training run.
+fn model_line(fw: &mut Firmware, robot: &str, trained: &Provenance<'_>) {
     let mut line = Line::new();
-    line.text("model ").text(model::ROBOT).text(" commit=").text(trained.commit);
+    line.text("model ").text(robot).text(" commit=").text(trained.commit);
     line.text(" by=").text(trained.created_by);
     fw.note(&mut line);
 }
@@ -193,9 +200,11 @@ fn main() -> ! {
     }
     let mut fw = Firmware { out: hio::hstdout().ok(), window: 0, stack_max: 0 };
     fw.write(b"# mfnlc-firmware: monitor-core replay on Cortex-M4F\n");
-    model_line(&mut fw);
+    model_line(&mut fw, model::ROBOT, &model::PROVENANCE);
     calibration_windows(&mut fw);
     scenario::replay(&model::MODEL, scenes::SEARCH, &scenes::SCENES, &mut fw);
+    model_line(&mut fw, sweeping::ROBOT, &sweeping::PROVENANCE);
+    scenario::replay(&sweeping::MODEL, scenes::SWEEPING_SEARCH, &scenes::SWEEPING_SCENES, &mut fw);
     let mut line = Line::new();
     line.text("stack_max=").dec(fw.stack_max as u32);
     fw.note(&mut line);

@@ -13,7 +13,10 @@
 //! - `<scene>:<k> <status> sink=<x>,<y> r=<radius> lvl=<level|-> a=<a0>,<a1>
 //!   v=<v> step=<n> cand=<n> veval=<n> haz=<n> held=<n> vh=<v_held>
 //!   vr=<v_rise> alarms=<bits>` for step `k`;
-//! - `end steps=<n>` after the last scene.
+//! - `end steps=<n>` after the last scene of a model.
+//!
+//! The point scenes come first, then the sweeping robot's, each set replayed
+//! through a monitor of its own model by one call of [`replay`].
 //!
 //! Lines that start with `# ` are measurements of one run (stack, cycle
 //! counter) and are not part of the decisions.
@@ -24,12 +27,16 @@ use monitor_core::{
 
 /// Waypoints a path may hold: the point robot's longest plan.
 pub const MAX_WAYPOINTS: usize = 64;
-/// Candidates per step, `K`.
+/// Candidates per step, `K`: the point robot's search; the sweeping robot's
+/// searches 20 of them.
 pub const CANDIDATES: usize = 49;
-/// Widest layer of the point robot's networks.
+/// Widest layer of the point robot's networks (the sweeping robot's are 4 wide).
 pub const WIDTH: usize = 64;
 /// Intrinsic observation dimensions of the point robot (14 inputs − goal vector).
 pub const INTRINSIC: usize = 12;
+/// Intrinsic observation dimensions of the sweeping robot: its two inputs are
+/// the goal vector.
+pub const SWEEPING_INTRINSIC: usize = 0;
 
 /// The monitor the firmware runs.
 pub type FwMonitor<'m> = Monitor<'m, MAX_WAYPOINTS, CANDIDATES, WIDTH>;
@@ -39,8 +46,10 @@ pub type FwMonitor<'m> = Monitor<'m, MAX_WAYPOINTS, CANDIDATES, WIDTH>;
 pub struct Step {
     /// The robot's position, world frame, in metres.
     pub position: Point,
-    /// The intrinsic observation.
-    pub intrinsic: [f32; INTRINSIC],
+    /// The intrinsic observation, as wide as the scene's model takes:
+    /// [`INTRINSIC`] for the point robot, [`SWEEPING_INTRINSIC`] for the
+    /// sweeping robot.
+    pub intrinsic: &'static [f32],
     /// Hazard centres seen this step.
     pub hazards: &'static [Point],
 }
@@ -96,7 +105,7 @@ pub fn replay(
         for (k, step) in scene.steps.iter().enumerate() {
             let input = StepInput {
                 position: step.position,
-                intrinsic: &step.intrinsic,
+                intrinsic: step.intrinsic,
                 hazards: step.hazards,
             };
             let out = probe.step(&mut monitor, &input);

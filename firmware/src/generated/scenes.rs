@@ -2,29 +2,35 @@
 //!
 //! The recorded scenario of the shipped point model (`models/point.rs`, trained
 //! with seed 0 at commit 332e88fa5df8f98f19aea3aea79c1a11d2114090):
-//! 5 scenes of step inputs (see `tests/firmware_codegen.rs`).
+//! 5 scenes of step inputs (see `tests/firmware_codegen.rs`), then 2 of the
+//! shipped sweeping model (`models/sweeping.rs`, written by
+//! sim-harness analytic::sweeping_model, exact and untrained).
 //! Every `f32` is written as its IEEE bits.
 
 use monitor_core::{Checks, Point, SearchConfig};
 
-use crate::scenario::{INTRINSIC, Scene, Step};
+use crate::scenario::{Scene, Step};
 
 const fn p(x: u32, y: u32) -> Point {
     Point::new(f32::from_bits(x), f32::from_bits(y))
 }
 
-const fn obs(bits: [u32; INTRINSIC]) -> [f32; INTRINSIC] {
-    let mut out = [0.0; INTRINSIC];
+const fn obs<const N: usize>(bits: [u32; N]) -> [f32; N] {
+    let mut out = [0.0; N];
     let mut i = 0;
-    while i < INTRINSIC {
+    while i < N {
         out[i] = f32::from_bits(bits[i]);
         i += 1;
     }
     out
 }
 
-/// The line search of every scene: δ = 0.01 m, K = 49.
+/// The line search of the point scenes: δ = 0.01 m, K = 49.
 pub static SEARCH: SearchConfig = SearchConfig { step: f32::from_bits(0x3c23d70a), candidates: 49 };
+
+/// The line search of the sweeping scenes: δ = 0.005 m, K = 20.
+pub static SWEEPING_SEARCH: SearchConfig =
+    SearchConfig { step: f32::from_bits(0x3ba3d70a), candidates: 20 };
 
 static TRACK_PATH: [Point; 6] = [
     p(0xbfe66666, 0xbfe66666),
@@ -49,7 +55,7 @@ static TRACK_HAZARDS: [Point; 8] = [
 static TRACK_STEPS: [Step; 229] = [
     Step {
         position: p(0xbfe66666, 0xbfe66666),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -57,7 +63,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe64c93, 0xbfe6784e),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40378c11, 0xc0499c69, 0x411cf5c3, 0x00000000, 0x00000000, 0x40071769, 0xbe0a85ff,
             0xbef673d4, 0x00000000, 0x3d67376b, 0xbd262489, 0x00000000,
         ]),
@@ -65,7 +71,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe60bd8, 0xbfe68953),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40362dd1, 0xbc80accb, 0x411cf5c3, 0x00000000, 0x00000000, 0x403d8ceb, 0xbe25a0b6,
             0xbef23c32, 0x00000000, 0x3de2b94a, 0xbd74ac52, 0x00000000,
         ]),
@@ -73,7 +79,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe5a7ae, 0xbfe68f87),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40300155, 0x3dfbb74c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fbfcb, 0xbe424580,
             0xbeecdb13, 0x00000000, 0x3e26b67a, 0xbd87df8d, 0x00000000,
         ]),
@@ -81,7 +87,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe522e5, 0xbfe686ac),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4029e1e0, 0x3e148111, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fd1e6, 0xbe5e4cce,
             0xbee69c8d, 0x00000000, 0x3e599cfa, 0xbd99cc8d, 0x00000000,
         ]),
@@ -89,7 +95,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe47fb7, 0xbfe66d14),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40240d83, 0x3e2b0b69, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fcc53, 0xbe7987b7,
             0xbedf89fb, 0x00000000, 0x3e84feaa, 0xbdb0d47c, 0x00000000,
         ]),
@@ -97,7 +103,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe3c060, 0xbfe64148),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x401e8837, 0x3e45dbb7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fc45f, 0xbe89ee1d,
             0xbed7aa2c, 0x00000000, 0x3e9be57d, 0xbdcc84c3, 0x00000000,
         ]),
@@ -105,7 +111,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe2e725, 0xbfe601f1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4019531c, 0x3e64ad62, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fbb0b, 0xbe969904,
             0xbecf0488, 0x00000000, 0x3eb17ecb, 0xbdec6245, 0x00000000,
         ]),
@@ -113,7 +119,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe1f656, 0xbfe5addd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40146ebc, 0x3e838794, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fb085, 0xbea2b8ea,
             0xbec5a12c, 0x00000000, 0x3ec5c865, 0xbe07faa5, 0x00000000,
         ]),
@@ -121,7 +127,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfe0f048, 0xbfe543f5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x400fdb33, 0x3e9648ef, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fa4f3, 0xbeae42b2,
             0xbebb88e2, 0x00000000, 0x3ed8c1ee, 0xbe1b6526, 0x00000000,
         ]),
@@ -129,7 +135,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfdfd756, 0xbfe4c348),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x400b9833, 0x3eaa654d, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f9876, 0xbeb92bd2,
             0xbeb0c51f, 0x00000000, 0x3eea6cba, 0xbe303920, 0x00000000,
         ]),
@@ -137,7 +143,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfdeaddd, 0xbfe42b04),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4007a50d, 0x3ebfa980, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f8b30, 0xbec36a5b,
             0xbea55fef, 0x00000000, 0x3efacbae, 0xbe464169, 0x00000000,
         ]),
@@ -145,7 +151,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfdd763e, 0xbfe37a7d),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x400400ba, 0x3ed5e4b8, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f7d40, 0xbeccf501,
             0xbe9963f1, 0x00000000, 0x3f04f18e, 0xbe5d4b4c, 0x00000000,
         ]),
@@ -153,7 +159,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfdc32d8, 0xbfe2b125),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4000a9e3, 0x3eece895, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6ec6, 0xbed5c325,
             0xbe8cdc4a, 0x00000000, 0x3f0bdc53, 0xbe75269c, 0x00000000,
         ]),
@@ -161,7 +167,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfdae60b, 0xbfe1ce92),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3ffb3dd0, 0x3f02449b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f5fdc, 0xbeddccde,
             0xbe7fa93b, 0x00000000, 0x3f12298a, 0xbe86d2e0, 0x00000000,
         ]),
@@ -169,7 +175,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd99232, 0xbfe0d27e),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3ff5bbd1, 0x3f0e4ea1, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f509e, 0xbee50af9,
             0xbe64b1f7, 0x00000000, 0x3f17dd21, 0xbe934ee1, 0x00000000,
         ]),
@@ -177,7 +183,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd839a3, 0xbfdfbcc1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3ff0c994, 0x3f1a7ef4, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f4126, 0xbeeb7704,
             0xbe48ebb3, 0x00000000, 0x3f1cfb7b, 0xbe9ff325, 0x00000000,
         ]),
@@ -185,7 +191,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd6ee1a, 0xbfdeb362),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc06de153, 0x3f24dfc7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f32ba, 0xbef10b54,
             0xbe2c6ffc, 0x00000000, 0x3f049274, 0xbeaac850, 0x00000000,
         ]),
@@ -193,7 +199,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd5adb4, 0xbfddadfb),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4001a253, 0x3f2e01a2, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f26cb, 0xbef5c312,
             0xbe0f58aa, 0x00000000, 0x3f09c779, 0xbeb445e1, 0x00000000,
         ]),
@@ -201,7 +207,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd47931, 0xbfdcb451),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc064b905, 0x3f357b6b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f1c1f, 0xbef99a21,
             0xbde38060, 0x00000000, 0x3ee316d1, 0xbebc1777, 0x00000000,
         ]),
@@ -209,7 +215,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd35813, 0xbfdbe617),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0596701, 0x3f39f5ec, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f14f6, 0xbefc8d32,
             0xbda78281, 0x00000000, 0x3eb415a4, 0xbec0d15c, 0x00000000,
         ]),
@@ -217,7 +223,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd24792, 0xbfdb420f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc04e7641, 0x3f3ba9bf, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f116c, 0xbefe99ba,
             0xbd55dacb, 0x00000000, 0x3e86a9f4, 0xbec2a8c5, 0x00000000,
         ]),
@@ -225,7 +231,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd144fd, 0xbfdac6ea),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc043ed20, 0x3f3ac9d3, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f1144, 0xbeffbdf1,
             0xbcb7dd00, 0x00000000, 0x3e35dc05, 0xbec1d257, 0x00000000,
         ]),
@@ -233,7 +239,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfd04c9f, 0xbfda4a3d),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x402a4193, 0x3f396b8c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f1310, 0xbefff8d1,
             0x3bf2937b, 0x00000000, 0x3e55cbcf, 0xbec06630, 0x00000000,
         ]),
@@ -241,7 +247,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfcf5cde, 0xbfd9d400),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc03d87d8, 0x3f371f3d, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f1536, 0xbeff4a20,
             0x3d1878dc, 0x00000000, 0x3e00c6fb, 0xbebe0eda, 0x00000000,
         ]),
@@ -249,7 +255,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfce7759, 0xbfd95c26),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40305933, 0x3f346ef8, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f18c5, 0xbefdb272,
             0x3d890b11, 0x00000000, 0x3e233d27, 0xbebb42ef, 0x00000000,
         ]),
@@ -257,7 +263,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfcd9988, 0xbfd8ea72),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc037bfad, 0x3f30efa9, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f1c82, 0xbefb3330,
             0x3dc55dba, 0x00000000, 0x3da19af9, 0xbeb7ac3b, 0x00000000,
         ]),
@@ -265,7 +271,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfccc5fc, 0xbfd87723),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4035d0a1, 0x3f2d2ac5, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f2181, 0xbef7ce8d,
             0x3e007ed6, 0x00000000, 0x3debc6ad, 0xbeb3c07d, 0x00000000,
         ]),
@@ -273,7 +279,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfcbf946, 0xbfd809af),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc03299c9, 0x3f28b446, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f2687, 0xbef38791,
             0x3e1dda3d, 0x00000000, 0x3d186764, 0xbeaf288b, 0x00000000,
         ]),
@@ -281,7 +287,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfcb36e1, 0xbfd79abb),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403aa4a2, 0x3f2414ad, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f2cab, 0xbeee620c,
             0x3e3aa65f, 0x00000000, 0x3d9bb148, 0xbeaa591f, 0x00000000,
         ]),
@@ -289,7 +295,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfca7a80, 0xbfd73152),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02e179a, 0x3f1ededf, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f32b2, 0xbee8629c,
             0x3e56c8e4, 0x00000000, 0x3a375ff1, 0xbea4f9f3, 0x00000000,
         ]),
@@ -297,7 +303,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc9c878, 0xbfd6c69b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403ed574, 0x3f199a47, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f39b6, 0xbee18ea0,
             0x3e722827, 0x00000000, 0x3d2c69e0, 0xbe9f7ea2, 0x00000000,
         ]),
@@ -305,7 +311,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc91bb1, 0xbfd6611a),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02a3753, 0x3f13d89e, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f407c, 0xbed9ec3e,
             0x3e865586, 0x00000000, 0xbcfb4b28, 0xbe998dae, 0x00000000,
         ]),
@@ -313,7 +319,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc865f3, 0xbfd61f12),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc022bceb, 0x3f69f322, 0x411cf5c3, 0x00000000, 0x00000000, 0x40373f62, 0xbed25124,
             0x3e91f468, 0x00000000, 0xbdc9fac2, 0xbe90c0bd, 0x00000000,
         ]),
@@ -321,7 +327,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc7b88e, 0xbfd5d95b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404a4c96, 0x3f00659d, 0x411cf5c3, 0x00000000, 0x00000000, 0x403eff32, 0xbec9525c,
             0x3e9e21aa, 0x00000000, 0xbd513457, 0xbe8a53e3, 0x00000000,
         ]),
@@ -329,7 +335,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc72941, 0xbfd5ac48),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02bcded, 0xc1329764, 0x411cf5c3, 0x00000000, 0x00000000, 0xbe3b4dbe, 0xbec848a2,
             0x3e9f71b3, 0x00000000, 0xbddaa70b, 0xbe4d3f02, 0x00000000,
         ]),
@@ -337,7 +343,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc69250, 0xbfd570e7),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404659b7, 0xbfdf7ef6, 0x411cf5c3, 0x00000000, 0x00000000, 0x4014f0f8, 0xbec1dad1,
             0x3ea73394, 0x00000000, 0xbd5d0998, 0xbe728498, 0x00000000,
         ]),
@@ -345,7 +351,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc612e9, 0xbfd54bab),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02bafdc, 0x4140cdaa, 0x411cf5c3, 0x00000000, 0x00000000, 0x3e52978d, 0xbec27ed2,
             0x3ea674b1, 0x00000000, 0xbddc6be6, 0xbe41bcf9, 0x00000000,
         ]),
@@ -353,7 +359,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc57e79, 0xbfd5428b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc024f928, 0xc14526af, 0x411cf5c3, 0x00000000, 0x00000000, 0xbef7cb45, 0xbec28938,
             0x3ea6688a, 0x00000000, 0xbe23fb9c, 0xbe2d0a22, 0x00000000,
         ]),
@@ -361,7 +367,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc5044d, 0xbfd545b4),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404af390, 0xc12b0c6b, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0155fa5, 0xbec8cd2a,
             0x3e9ecaa9, 0x00000000, 0xbdba44da, 0xbe07bc27, 0x00000000,
         ]),
@@ -369,7 +375,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc47b80, 0xbfd53dec),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0271306, 0x414e9412, 0x411cf5c3, 0x00000000, 0x00000000, 0x3ee5378c, 0xbec941b2,
             0x3e9e36dd, 0x00000000, 0xbe12e2d1, 0xbe382883, 0x00000000,
         ]),
@@ -377,7 +383,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc3c8ea, 0xbfd53fed),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc015c0be, 0x3ced997f, 0x411cf5c3, 0x00000000, 0x00000000, 0x4038dad9, 0xbec19de6,
             0x3ea77a1b, 0x00000000, 0xbe4f5040, 0xbe577b70, 0x00000000,
         ]),
@@ -385,7 +391,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc32ff9, 0xbfd54bed),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404c3298, 0x417cb7a7, 0x411cf5c3, 0x00000000, 0x00000000, 0x3f9f7ed9, 0xbebf458d,
             0x3eaa267e, 0x00000000, 0xbe0f5cd4, 0xbe2e3ffe, 0x00000000,
         ]),
@@ -393,7 +399,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc2a9c9, 0xbfd56812),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0203d3c, 0x40e407c5, 0x411cf5c3, 0x00000000, 0x00000000, 0xbf8e2d46, 0xbec29163,
             0x3ea65efd, 0x00000000, 0xbe410ccb, 0xbdfc5352, 0x00000000,
         ]),
@@ -401,7 +407,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc20ff7, 0xbfd5681f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4052f105, 0xbe7d441a, 0x411cf5c3, 0x00000000, 0x00000000, 0x4034dd07, 0xbebbeebc,
             0x3eadd4d7, 0x00000000, 0xbe05788c, 0xbe3ef680, 0x00000000,
         ]),
@@ -409,7 +415,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc17e0e, 0xbfd56e75),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0200c93, 0xc0bbb88d, 0x411cf5c3, 0x00000000, 0x00000000, 0x3fa6e1a5, 0xbeb6d0c7,
             0x3eb33483, 0x00000000, 0xbe3ddb29, 0xbe161256, 0x00000000,
         ]),
@@ -417,7 +423,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc0eb91, 0xbfd567a3),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40535459, 0x3d85edb3, 0x411cf5c3, 0x00000000, 0x00000000, 0x403b319b, 0xbead6395,
             0x3ebc573f, 0x00000000, 0xbe02de02, 0xbe27ac46, 0x00000000,
         ]),
@@ -425,7 +431,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc077e2, 0xbfd542fc),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404cf76f, 0x3e91b227, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6f76, 0xbea1e091,
             0x3ec65288, 0x00000000, 0xbd940da4, 0xbe1cd645, 0x00000000,
         ]),
@@ -433,7 +439,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfc02963, 0xbfd50a24),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404534c5, 0x400abcf2, 0x411cf5c3, 0x00000000, 0x00000000, 0x403658c2, 0xbe972d76,
             0x3ece9839, 0x00000000, 0xbc90bcb9, 0xbe123b85, 0x00000000,
         ]),
@@ -441,7 +447,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbfd9c3, 0xbfd4d14f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc024df95, 0xbd159a6a, 0x411cf5c3, 0x00000000, 0x00000000, 0x403a6c1f, 0xbe8ad96d,
             0x3ed712f8, 0x00000000, 0xbda0a7b2, 0xbe0ae7e8, 0x00000000,
         ]),
@@ -449,7 +455,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbf9331, 0xbfd498ef),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40460501, 0xbda10ad9, 0x411cf5c3, 0x00000000, 0x00000000, 0x4037b309, 0xbe7ceed6,
             0x3ede94b2, 0x00000000, 0xbcbcdc05, 0xbe02338e, 0x00000000,
         ]),
@@ -457,7 +463,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbf6348, 0xbfd48b89),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02c58ce, 0xbfd84f06, 0x411cf5c3, 0x00000000, 0x00000000, 0xbfcbaf24, 0xbe824940,
             0x3edc5de6, 0x00000000, 0xbd9e7891, 0xbd24a28a, 0x00000000,
         ]),
@@ -465,7 +471,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbf0476, 0xbfd47434),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01ecb22, 0xbee7e689, 0x411cf5c3, 0x00000000, 0x00000000, 0x4033c805, 0xbe7444da,
             0x3ee0fcaf, 0x00000000, 0xbe08e209, 0xbdef2bc0, 0x00000000,
         ]),
@@ -473,7 +479,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbe9035, 0xbfd47c5b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc022184e, 0xc126a667, 0x411cf5c3, 0x00000000, 0x00000000, 0x3dd17610, 0xbe6e69d5,
             0x3ee28d49, 0x00000000, 0xbe3e2b9b, 0xbd74a21a, 0x00000000,
         ]),
@@ -481,7 +487,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbdf75d, 0xbfd484c5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc013ccc0, 0xbf83592d, 0x411cf5c3, 0x00000000, 0x00000000, 0x4021ea4a, 0xbe5ada2e,
             0x3ee76f3b, 0x00000000, 0xbe736a4b, 0xbdbfbf57, 0x00000000,
         ]),
@@ -489,7 +495,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbd56d7, 0xbfd4c536),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00e90c3, 0xc0ef8ecd, 0x411cf5c3, 0x00000000, 0x00000000, 0xc01d0c8a, 0xbe686849,
             0x3ee41b56, 0x00000000, 0xbe91602b, 0xbba1126b, 0x00000000,
         ]),
@@ -497,7 +503,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbca423, 0xbfd522ab),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc005f51e, 0xbde722ef, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03d382e, 0xbe810992,
             0x3edd19af, 0x00000000, 0xbea72ee4, 0xbc4f3dec, 0x00000000,
         ]),
@@ -505,7 +511,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbbdacc, 0xbfd58fa6),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc000c17d, 0x3d8d29f7, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03ff255, 0xbe8e04c1,
             0x3ed4fea2, 0x00000000, 0xbebb79e3, 0xbd028cb7, 0x00000000,
         ]),
@@ -513,7 +519,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfbaf460, 0xbfd6016d),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0010932, 0xbf6f3cc9, 0x411cf5c3, 0x00000000, 0x00000000, 0xc00d42e5, 0xbe963907,
             0x3ecf4a3a, 0x00000000, 0xbecf6ca0, 0xbd76305c, 0x00000000,
         ]),
@@ -521,7 +527,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb9fff0, 0xbfd68c67),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfefa2dd, 0x3e7da0ff, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03e1460, 0xbea19707,
             0x3ec68e78, 0x00000000, 0xbee177ea, 0xbd893fb4, 0x00000000,
         ]),
@@ -529,7 +535,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb8fb12, 0xbfd72a19),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe746ea, 0x3e3992c6, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0401e10, 0xbead2f50,
             0x3ebc8750, 0x00000000, 0xbef1d82f, 0xbdba21d4, 0x00000000,
         ]),
@@ -537,7 +543,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb7e674, 0xbfd7d983),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe005bc, 0x3e6716f6, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040426a, 0xbeb830a2,
             0x3eb1cacb, 0x00000000, 0xbf006aaa, 0xbdee2884, 0x00000000,
         ]),
@@ -545,7 +551,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb6e00b, 0xbfd87d5d),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40775b08, 0x3e89742f, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0405258, 0xbec288f7,
             0x3ea668d6, 0x00000000, 0xbed48be6, 0xbe0e0673, 0x00000000,
         ]),
@@ -553,7 +559,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb5fd1a, 0xbfd8fd26),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x406cf3f2, 0x3e999f0d, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0405e19, 0xbecc2e2b,
             0x3e9a6c3a, 0x00000000, 0xbea957b2, 0xbe1ef52d, 0x00000000,
         ]),
@@ -561,7 +567,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb51d23, 0xbfd96367),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3bea20e5, 0xc0cd99c4, 0x411cf5c3, 0x00000000, 0x00000000, 0xbffce726, 0xbed103f5,
             0x3e93d001, 0x00000000, 0xbea65d24, 0xbe36cb07, 0x00000000,
         ]),
@@ -569,7 +575,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb44664, 0xbfd9b196),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4059dc75, 0xc16b8bec, 0x411cf5c3, 0x00000000, 0x00000000, 0xbf93fadb, 0xbed31d16,
             0x3e90cccd, 0x00000000, 0xbe81816d, 0xbe433b2a, 0x00000000,
         ]),
@@ -577,7 +583,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb372f5, 0xbfd9cc00),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405914b8, 0x4093fa2b, 0x411cf5c3, 0x00000000, 0x00000000, 0x4023ec13, 0xbecd9fd3,
             0x3e987ea7, 0x00000000, 0xbe470b2f, 0xbe7b0cdd, 0x00000000,
         ]),
@@ -585,7 +591,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb2b7ce, 0xbfd9c1de),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40517f36, 0xbfcf587d, 0x411cf5c3, 0x00000000, 0x00000000, 0x401b4c86, 0xbec5b6c8,
             0x3ea29ea7, 0x00000000, 0xbe0ef668, 0xbe66b408, 0x00000000,
         ]),
@@ -593,7 +599,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb21930, 0xbfd99778),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404ea93d, 0x3eaee476, 0x411cf5c3, 0x00000000, 0x00000000, 0x403dfa55, 0xbebc22ed,
             0x3ead9c58, 0x00000000, 0xbdb2f821, 0xbe621b64, 0x00000000,
         ]),
@@ -601,7 +607,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb199e7, 0xbfd950bc),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4048935b, 0x3eccb6dd, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6a70, 0xbeb170a5,
             0x3eb8877c, 0x00000000, 0xbd165ddc, 0xbe567ba3, 0x00000000,
         ]),
@@ -609,7 +615,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb13bb3, 0xbfd8f163),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40427fbe, 0x3ec62df9, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f7f1a, 0xbea61670,
             0x3ec2cf55, 0x00000000, 0x3c4ef245, 0xbe4de3af, 0x00000000,
         ]),
@@ -617,7 +623,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb0df41, 0xbfd89633),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0277a15, 0x3ebd5f45, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f84e4, 0xbe9a2378,
             0x3ecc651d, 0x00000000, 0xbd5796c1, 0xbe44bb7f, 0x00000000,
         ]),
@@ -625,7 +631,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb08ba8, 0xbfd83b53),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4044448d, 0x3eb4e3e7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f8ac0, 0xbe8da2d3,
             0x3ed53fce, 0x00000000, 0xbada79ad, 0xbe3be21b, 0x00000000,
         ]),
@@ -633,7 +639,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb05bf4, 0xbfd7ce24),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403e2b82, 0x3eafac75, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f8eda, 0xbe809ffa,
             0x3edd572d, 0x00000000, 0x3d43bb64, 0xbe3662ad, 0x00000000,
         ]),
@@ -641,7 +647,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb02c2f, 0xbfd7654f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02bcc7a, 0x3ea9af28, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f922f, 0xbe664dde,
             0x3ee4a3b3, 0x00000000, 0xbc8fbcc3, 0xbe3039a4, 0x00000000,
         ]),
@@ -649,7 +655,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfb0040d, 0xbfd6fe50),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403ff94a, 0x3ea3f7d1, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f9639, 0xbe4a87fc,
             0x3eeb1ea5, 0x00000000, 0x3d07f0a3, 0xbe2a405d, 0x00000000,
         ]),
@@ -657,7 +663,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfafdb8e, 0xbfd69b37),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02a2662, 0x3e9d9c8b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f99cb, 0xbe2e07c8,
             0x3ef0c204, 0x00000000, 0xbcfd0470, 0xbe23b5ad, 0x00000000,
         ]),
@@ -665,7 +671,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfaf93c8, 0xbfd647b3),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0229a03, 0x3e93d42c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f9f36, 0xbe10e738,
             0x3ef5889c, 0x00000000, 0xbdbc8c1a, 0xbe19a667, 0x00000000,
         ]),
@@ -673,7 +679,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfaf2ec7, 0xbfd6076c),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01d33ff, 0x3f3bcb5a, 0x411cf5c3, 0x00000000, 0x00000000, 0x40308c79, 0xbdf0bc20,
             0x3ef8d338, 0x00000000, 0xbe18f74d, 0xbe095241, 0x00000000,
         ]),
@@ -681,7 +687,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfaeaeb0, 0xbfd5e38f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01eb9b8, 0xc0da72dc, 0x411cf5c3, 0x00000000, 0x00000000, 0x3f88e71a, 0xbddbe833,
             0x3efa06f1, 0x00000000, 0xbe4e8977, 0xbdc0bdd6, 0x00000000,
         ]),
@@ -689,7 +695,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfae17d5, 0xbfd5ed9a),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01082d6, 0x3f272f92, 0x411cf5c3, 0x00000000, 0x00000000, 0xc035799a, 0xbe01889a,
             0x3ef7abf3, 0x00000000, 0xbe7ded45, 0xbcd9bc1f, 0x00000000,
         ]),
@@ -697,7 +703,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfad6757, 0xbfd60c10),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00a2b31, 0x3dcb39eb, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03fa6b8, 0xbe1e9aca,
             0x3ef36849, 0x00000000, 0xbe948b63, 0xbd1d54fb, 0x00000000,
         ]),
@@ -705,7 +711,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfac9c7c, 0xbfd634ab),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0053e10, 0x3dddf552, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0401a54, 0xbe3b8271,
             0x3eee36db, 0x00000000, 0xbea8c6e8, 0xbd624c9b, 0x00000000,
         ]),
@@ -713,7 +719,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfabb6d6, 0xbfd66414),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc001d507, 0xbef860f2, 0x411cf5c3, 0x00000000, 0x00000000, 0xc034ca67, 0xbe541c37,
             0x3ee8ffa0, 0x00000000, 0xbebc34c1, 0xbd98496f, 0x00000000,
         ]),
@@ -721,7 +727,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfaabb9c, 0xbfd6a431),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff8a37c, 0x3e4f52f6, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03fbe53, 0xbe6f4a08,
             0x3ee2522a, 0x00000000, 0xbecdfd59, 0xbdba1f0e, 0x00000000,
         ]),
@@ -729,7 +735,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa9ab45, 0xbfd6f2ad),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff09e10, 0x3e5f8d5a, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0403cc8, 0xbe850220,
             0x3edabc0a, 0x00000000, 0xbede668f, 0xbde5a0d7, 0x00000000,
         ]),
@@ -737,7 +743,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa88771, 0xbfd75058),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe9503a, 0x3e85638b, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0404f40, 0xbe91e754,
             0x3ed25a37, 0x00000000, 0xbeed868e, 0xbe09c0a7, 0x00000000,
         ]),
@@ -745,7 +751,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa75200, 0xbfd7be5c),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe29f02, 0x3e9c52c6, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0405ddf, 0xbe9e46ae,
             0x3ec93542, 0x00000000, 0xbefb6356, 0xbe218bfb, 0x00000000,
         ]),
@@ -753,7 +759,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa60cda, 0xbfd83dc9),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfdc8662, 0x3eb3ebdd, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0406cc4, 0xbeaa1492,
             0x3ebf557c, 0x00000000, 0xbf0401a3, 0xbe3a0351, 0x00000000,
         ]),
@@ -761,7 +767,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa4d81c, 0xbfd8b3c0),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4078913b, 0x3ec83274, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0407ad0, 0xbeb545f1,
             0x3eb4c3de, 0x00000000, 0xbed98015, 0xbe4f2bf8, 0x00000000,
         ]),
@@ -769,7 +775,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa3caca, 0xbfd9096c),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x406da950, 0x3ed67490, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040855b, 0xbebfd028,
             0x3ea98a2e, 0x00000000, 0xbeac35ac, 0xbe5e1fde, 0x00000000,
         ]),
@@ -777,7 +783,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa2cf2a, 0xbfd92f37),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40595d14, 0x4123072c, 0x411cf5c3, 0x00000000, 0x00000000, 0xbeb2a85e, 0xbec35907,
             0x3ea57466, 0x00000000, 0xbe85a8ea, 0xbe8788a7, 0x00000000,
         ]),
@@ -785,7 +791,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa1edd3, 0xbfd930fa),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4050d67c, 0x4139c01c, 0x411cf5c3, 0x00000000, 0x00000000, 0x3d2cfdd3, 0xbec443a8,
             0x3ea45dd0, 0x00000000, 0xbe45c452, 0xbe86e61e, 0x00000000,
         ]),
@@ -793,7 +799,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa11572, 0xbfd901ea),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405483ab, 0x3e10767d, 0x411cf5c3, 0x00000000, 0x00000000, 0x40379727, 0xbebcb508,
             0x3eacfd7e, 0x00000000, 0xbe100b46, 0xbe994aa1, 0x00000000,
         ]),
@@ -801,7 +807,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbfa058f6, 0xbfd8b224),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404f651e, 0x3f0741ff, 0x411cf5c3, 0x00000000, 0x00000000, 0x403efa04, 0xbeb225f2,
             0x3eb7d87a, 0x00000000, 0xbdbd40b9, 0xbe913fee, 0x00000000,
         ]),
@@ -809,7 +815,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9fbf8c, 0xbfd849cb),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40499a48, 0x3f04826f, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f5032, 0xbea6d9a9,
             0x3ec2283b, 0x00000000, 0xbd38dd8e, 0xbe89da68, 0x00000000,
         ]),
@@ -817,7 +823,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9f3db6, 0xbfd7d5b5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3f728281, 0x3efceb3b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f5b91, 0xbe9af316,
             0x3ecbc7e6, 0x00000000, 0xbd2b878c, 0xbe83601a, 0x00000000,
         ]),
@@ -825,7 +831,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9ed634, 0xbfd7560f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40436eaf, 0x3ef29302, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f62f0, 0xbe8e7e28,
             0x3ed4ad7d, 0x00000000, 0x3ba28e80, 0xbe7beede, 0x00000000,
         ]),
@@ -833,7 +839,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9e9341, 0xbfd6c55b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403dcf8f, 0x3eeb4ba8, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6855, 0xbe81865f,
             0x3edcd0aa, 0x00000000, 0x3d4f1557, 0xbe744c6f, 0x00000000,
         ]),
@@ -841,7 +847,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9e74bb, 0xbfd6263b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40385b81, 0x3ee6e3a2, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6bd9, 0xbe682f5e,
             0x3ee429d3, 0x00000000, 0x3dc21da7, 0xbe6fa630, 0x00000000,
         ]),
@@ -849,7 +855,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9e557c, 0xbfd58d3f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc030fc77, 0x3ee16182, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6ecb, 0xbe4c7cf2,
             0x3eeab225, 0x00000000, 0x3cc7bc6f, 0xbe69ff32, 0x00000000,
         ]),
@@ -857,7 +863,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9e1770, 0xbfd507f4),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc028aea4, 0x3ed80e57, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f73d3, 0xbe300ea5,
             0x3ef063a2, 0x00000000, 0xbd2fd17c, 0xbe606c33, 0x00000000,
         ]),
@@ -865,7 +871,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9dc3a6, 0xbfd4ae19),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02caabd, 0xc12220f7, 0x411cf5c3, 0x00000000, 0x00000000, 0x3e0024a7, 0xbe28ae6d,
             0x3ef1b531, 0x00000000, 0xbdccb1ee, 0xbe1feea4, 0x00000000,
         ]),
@@ -873,7 +879,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9d5cd0, 0xbfd486b2),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01cbf9b, 0x3f27a240, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0381bd4, 0xbe3dddd7,
             0x3eedbf40, 0x00000000, 0xbe15ec98, 0xbdcc6e2d, 0x00000000,
         ]),
@@ -881,7 +887,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9cdbf2, 0xbfd47596),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0173d5a, 0xbfb3baf1, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03adbdb, 0xbe58eb93,
             0x3ee7e387, 0x00000000, 0xbe411bac, 0xbdd6c1b6, 0x00000000,
         ]),
@@ -889,7 +895,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9c2872, 0xbfd442d4),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc011c17f, 0x408b233a, 0x411cf5c3, 0x00000000, 0x00000000, 0x4030200f, 0xbe4b00e0,
             0x3eeb0494, 0x00000000, 0xbe786017, 0xbe4d04a9, 0x00000000,
         ]),
@@ -897,7 +903,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9b6951, 0xbfd4437f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00c55ec, 0x3f85072e, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0314554, 0xbe596562,
             0x3ee7c701, 0x00000000, 0xbe922e5f, 0xbdc857d6, 0x00000000,
         ]),
@@ -905,7 +911,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9a974a, 0xbfd460fc),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc007643b, 0xbfb98455, 0x411cf5c3, 0x00000000, 0x00000000, 0xc034773a, 0xbe72b476,
             0x3ee168e9, 0x00000000, 0xbea5468d, 0xbde0f9a4, 0x00000000,
         ]),
@@ -913,7 +919,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf99ae87, 0xbfd48e98),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc002bd49, 0xbf9d6a98, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03791de, 0xbe85dbaa,
             0x3eda372d, 0x00000000, 0xbeb72c9b, 0xbdfd724a, 0x00000000,
         ]),
@@ -921,7 +927,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf98abb5, 0xbfd4c59a),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00101a0, 0xc1038625, 0x411cf5c3, 0x00000000, 0x00000000, 0xc01dfdcc, 0xbe8ef983,
             0x3ed45aa4, 0x00000000, 0xbec949f6, 0xbe1172a8, 0x00000000,
         ]),
@@ -929,7 +935,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf979a5e, 0xbfd51623),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff382c3, 0x3ebd5856, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03ef553, 0xbe9aeadf,
             0x3ecbce25, 0x00000000, 0xbed90213, 0xbe19d970, 0x00000000,
         ]),
@@ -937,7 +943,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf96787c, 0xbfd57a14),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfec555f, 0x3eaa1626, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04057d7, 0xbea6dc72,
             0x3ec225d6, 0x00000000, 0xbee73dc0, 0xbe2e32b3, 0x00000000,
         ]),
@@ -945,7 +951,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf954729, 0xbfd5f109),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe604fd, 0x3ebd5f65, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04072d5, 0xbeb239fa,
             0x3eb7c50f, 0x00000000, 0xbef44b99, 0xbe43d2b1, 0x00000000,
         ]),
@@ -953,7 +959,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf94254b, 0xbfd65ead),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4073f03e, 0x3ecf054c, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0407fc5, 0xbebcf37c,
             0x3eacb944, 0x00000000, 0xbec646c4, 0xbe56515f, 0x00000000,
         ]),
@@ -961,7 +967,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9328e5, 0xbfd6ab28),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40692a26, 0x3edade2f, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04088c3, 0xbec6fe95,
             0x3ea10ce1, 0x00000000, 0xbe998981, 0xbe62c485, 0x00000000,
         ]),
@@ -969,7 +975,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf9235f9, 0xbfd6c363),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40555903, 0x4128a81c, 0x411cf5c3, 0x00000000, 0x00000000, 0xbe81be80, 0xbec88081,
             0x3e9f2b6a, 0x00000000, 0xbe6a919c, 0xbe889b2c, 0x00000000,
         ]),
@@ -977,7 +983,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf914a3e, 0xbfd6a90f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4058b089, 0x3de4197d, 0x411cf5c3, 0x00000000, 0x00000000, 0x4036cd9f, 0xbec16d1d,
             0x3ea7b271, 0x00000000, 0xbe336dad, 0xbe9d03f7, 0x00000000,
         ]),
@@ -985,7 +991,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf90797c, 0xbfd66c29),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405388f0, 0x3f095d80, 0x411cf5c3, 0x00000000, 0x00000000, 0x403eee3a, 0xbeb72f12,
             0x3eb2d41f, 0x00000000, 0xbe010a4f, 0xbe93efbb, 0x00000000,
         ]),
@@ -993,7 +999,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8fcbc1, 0xbfd61531),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404d9ec7, 0x3f0600da, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f4d6d, 0xbeac2d7f,
             0x3ebd72e2, 0x00000000, 0xbd9f2954, 0xbe8b7359, 0x00000000,
         ]),
@@ -1001,7 +1007,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8f41a7, 0xbfd5a70f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4047c935, 0x3eff69d0, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f59f1, 0xbea08ca2,
             0x3ec7661c, 0x00000000, 0xbcf8c7df, 0xbe84abcf, 0x00000000,
         ]),
@@ -1009,7 +1015,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8edb5f, 0xbfd52470),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40421602, 0x3ef5a3e7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f611c, 0xbe94584d,
             0x3ed0a34f, 0x00000000, 0x3c8201d6, 0xbe7f198f, 0x00000000,
         ]),
@@ -1017,7 +1023,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8e98fc, 0xbfd48ff9),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403c8a0b, 0x3eeedbf8, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f662e, 0xbe879bca,
             0x3ed921cd, 0x00000000, 0x3d7946e0, 0xbe77fb82, 0x00000000,
         ]),
@@ -1025,7 +1031,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8e573e, 0xbfd40169),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02ce944, 0x3ee71ce6, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6a96, 0xbe74c5a4,
             0x3ee0d9ae, 0x00000000, 0xbc0e12db, 0xbe700121, 0x00000000,
         ]),
@@ -1033,7 +1039,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8e1dbc, 0xbfd375ec),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403f58c3, 0x3edf78a2, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6fcf, 0xbe5972d7,
             0x3ee7c3d9, 0x00000000, 0x3d1c306e, 0xbe6809a0, 0x00000000,
         ]),
@@ -1041,7 +1047,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8de485, 0xbfd2efc5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02a530e, 0x3ed70b0c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f74aa, 0xbe3d582d,
             0x3eedd9e5, 0x00000000, 0xbcf289e1, 0xbe5f59c0, 0x00000000,
         ]),
@@ -1049,7 +1055,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8d8d0e, 0xbfd27b91),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0225b29, 0x3ecb10d4, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f7b74, 0xbe208f2d,
             0x3ef31637, 0x00000000, 0xbdc0e430, 0xbe53046c, 0x00000000,
         ]),
@@ -1057,7 +1063,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8d1c3b, 0xbfd22662),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc025205f, 0xc0e0f5df, 0x411cf5c3, 0x00000000, 0x00000000, 0x3f7a6fb3, 0xbe101743,
             0x3ef5a733, 0x00000000, 0xbe1b4f55, 0xbe200685, 0x00000000,
         ]),
@@ -1065,7 +1071,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8c99c7, 0xbfd20aaf),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc016b550, 0x3f4127c5, 0x411cf5c3, 0x00000000, 0x00000000, 0xc035db40, 0xbe238afd,
             0x3ef296c9, 0x00000000, 0xbe4a2186, 0xbdb0659b, 0x00000000,
         ]),
@@ -1073,7 +1079,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8bfe5d, 0xbfd206b0),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0109092, 0x3e5032bd, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03fcc89, 0xbe3ffbb5,
             0x3eed525e, 0x00000000, 0xbe73d8e3, 0xbdbe1768, 0x00000000,
         ]),
@@ -1081,7 +1087,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8b4689, 0xbfd20bd4),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00d2858, 0x3f7d0a5e, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0327a72, 0xbe5863dd,
             0x3ee80338, 0x00000000, 0xbe8e3b6e, 0xbdd9f448, 0x00000000,
         ]),
@@ -1089,7 +1095,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8a6faf, 0xbfd21452),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00d2263, 0xc1239601, 0x411cf5c3, 0x00000000, 0x00000000, 0xbff631d5, 0xbe66e45e,
             0x3ee47dbd, 0x00000000, 0xbea334aa, 0xbe029d18, 0x00000000,
         ]),
@@ -1097,7 +1103,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf898743, 0xbfd2395a),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc002eedc, 0xbea5cc77, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03990e9, 0xbe7f55f6,
             0x3edde4d8, 0x00000000, 0xbeb57305, 0xbdfb2e60, 0x00000000,
         ]),
@@ -1105,7 +1111,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf888ad2, 0xbfd27152),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbffc6a73, 0x3e90904f, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0400cea, 0xbe8ca66f,
             0x3ed5e699, 0x00000000, 0xbec600b0, 0xbe0d44ee, 0x00000000,
         ]),
@@ -1113,7 +1119,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf877a84, 0xbfd2ba09),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff54c7e, 0xbd11cfdd, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03ea233, 0xbe990100,
             0x3ecd3ee8, 0x00000000, 0xbed573b2, 0xbe204f16, 0x00000000,
         ]),
@@ -1121,7 +1127,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf8658e5, 0xbfd31565),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfee10e5, 0x3eaff462, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04057f1, 0xbea50873,
             0x3ec3b442, 0x00000000, 0xbee3a529, 0xbe33e2ca, 0x00000000,
         ]),
@@ -1129,7 +1135,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf854681, 0xbfd368d4),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4070314b, 0x3ebe6ebd, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04074be, 0xbeb07ee4,
             0x3eb96ec4, 0x00000000, 0xbeb6bf75, 0xbe450eed, 0x00000000,
         ]),
@@ -1137,7 +1143,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf845af6, 0xbfd39e02),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4065afee, 0x3ec920d7, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0407db0, 0xbebb52c9,
             0x3eae7cd9, 0x00000000, 0xbe8b1f84, 0xbe506382, 0x00000000,
         ]),
@@ -1145,7 +1151,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf836a4b, 0xbfd38f76),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405c76db, 0xbea0ea1b, 0x411cf5c3, 0x00000000, 0x00000000, 0x402faa85, 0xbeb62192,
             0x3eb3e692, 0x00000000, 0xbe592987, 0xbe980b7c, 0x00000000,
         ]),
@@ -1153,7 +1159,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf829455, 0xbfd35d4b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4055684d, 0x401ef3b8, 0x411cf5c3, 0x00000000, 0x00000000, 0x402ac303, 0xbeacd595,
             0x3ebcd996, 0x00000000, 0xbe22d2c1, 0xbe8d082b, 0x00000000,
         ]),
@@ -1161,7 +1167,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf81dff1, 0xbfd30f42),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40515a19, 0x3eeb4318, 0x411cf5c3, 0x00000000, 0x00000000, 0x403e80d6, 0xbea190bd,
             0x3ec69395, 0x00000000, 0xbddea626, 0xbe86dc0e, 0x00000000,
         ]),
@@ -1169,7 +1175,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf815030, 0xbfd2aaab),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404b6509, 0x3ef46184, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f577e, 0xbe956c31,
             0x3ecfde11, 0x00000000, 0xbd74440d, 0xbe7ef062, 0x00000000,
         ]),
@@ -1177,7 +1183,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf80e5bf, 0xbfd232e9),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40457c00, 0x3eea48f9, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f67ab, 0xbe88bb16,
             0x3ed86d56, 0x00000000, 0xbc3f038f, 0xbe7364d8, 0x00000000,
         ]),
@@ -1185,7 +1191,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf80a08c, 0xbfd1aaad),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403fb922, 0x3ee26dee, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6dd1, 0xbe771864,
             0x3ee036d2, 0x00000000, 0x3d0fa873, 0xbe6b1e51, 0x00000000,
         ]),
@@ -1193,7 +1199,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf808062, 0xbfd114a0),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403a2192, 0x3edd7f6c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f71b5, 0xbe5bd7a1,
             0x3ee73325, 0x00000000, 0x3da4b589, 0xbe65eb84, 0x00000000,
         ]),
@@ -1201,7 +1207,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf805f8e, 0xbfd08451),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02f597e, 0x3ed78c0e, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f74f4, 0xbe3fcd05,
             0x3eed5bce, 0x00000000, 0x3c3671b6, 0xbe5fce6f, 0x00000000,
         ]),
@@ -1209,7 +1215,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf801f9f, 0xbfd00682),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0272e32, 0x3ecddc1b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f7a3d, 0xbe231210,
             0x3ef2ab23, 0x00000000, 0xbd619796, 0xbe55da9f, 0x00000000,
         ]),
@@ -1217,7 +1223,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf7f8214, 0xbfcf988c),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01f66c9, 0x3ec0cc89, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f81bc, 0xbe05c0b0,
             0x3ef71c44, 0x00000000, 0xbdf1e71e, 0xbe486515, 0x00000000,
         ]),
@@ -1225,7 +1231,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf7e88b8, 0xbfcf37d5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc018058c, 0x3eb0ad9c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f8b42, 0xbdcfe6c2,
             0x3efaab11, 0x00000000, 0xbe362f02, 0xbe37c0ad, 0x00000000,
         ]),
@@ -1233,7 +1239,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf7d5478, 0xbfcee1d5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0110c20, 0x3e9dccf7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f969d, 0xbd938a35,
             0x3efd542f, 0x00000000, 0xbe700ad1, 0xbe243dfd, 0x00000000,
         ]),
@@ -1241,7 +1247,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf7be6f1, 0xbfce94b5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00aa3fe, 0x3f19946d, 0x411cf5c3, 0x00000000, 0x00000000, 0x403e5b9d, 0xbd2f4cb9,
             0x3eff0f7b, 0x00000000, 0xbe93340c, 0xbe0e1166, 0x00000000,
         ]),
@@ -1249,7 +1255,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf7a498c, 0xbfce84a5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc006d54e, 0x3f73c9b2, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0308aff, 0xbd6bbdd7,
             0x3efe4c61, 0x00000000, 0xbea957fd, 0xbd1266d9, 0x00000000,
         ]),
@@ -1257,7 +1263,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf78755a, 0xbfce809d),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc004d957, 0x402eee08, 0x411cf5c3, 0x00000000, 0x00000000, 0xc012008a, 0xbda04693,
             0x3efcd843, 0x00000000, 0xbebde4d2, 0xbd6c53b1, 0x00000000,
         ]),
@@ -1265,7 +1271,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf7666a3, 0xbfce74e1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc004d8e9, 0x40e55855, 0x411cf5c3, 0x00000000, 0x00000000, 0xbf89fc1d, 0xbdb45dd7,
             0x3efbff5d, 0x00000000, 0xbed298bd, 0xbdaf0777, 0x00000000,
         ]),
@@ -1273,7 +1279,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf742af2, 0xbfce8248),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff06e61, 0x3f611a75, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0331ebe, 0xbde630e8,
             0x3ef972aa, 0x00000000, 0xbee4e051, 0xbd91faa8, 0x00000000,
         ]),
@@ -1281,7 +1287,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf71c039, 0xbfce9868),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe99f5c, 0x3e373620, 0x411cf5c3, 0x00000000, 0x00000000, 0xc02d0b47, 0xbe0ccc2c,
             0x3ef6214c, 0x00000000, 0xbef5aeb5, 0xbdc08b6e, 0x00000000,
         ]),
@@ -1289,7 +1295,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf6f2b6c, 0xbfcebb65),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfde4f8e, 0x3e87833a, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03f7a77, 0xbe295cb9,
             0x3ef196b7, 0x00000000, 0xbf026158, 0xbde8d277, 0x00000000,
         ]),
@@ -1297,7 +1303,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf6c6e40, 0xbfcee97a),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfd794cb, 0x3e8be7b0, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04049ea, 0xbe460b64,
             0x3eec12c3, 0x00000000, 0xbf092b65, 0xbe0f7832, 0x00000000,
         ]),
@@ -1305,7 +1311,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf698b4c, 0xbfcf235b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfd1a8df, 0x3ea5d887, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04062a5, 0xbe620ccb,
             0x3ee5b2ca, 0x00000000, 0xbf0f4a9c, 0xbe2b4891, 0x00000000,
         ]),
@@ -1313,7 +1319,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf6685b4, 0xbfcf6a75),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfcc5ddf, 0x3ec0f435, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0407430, 0xbe7d3fd5,
             0x3ede7dab, 0x00000000, 0xbf14c48d, 0xbe476fbd, 0x00000000,
         ]),
@@ -1321,7 +1327,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf6360be, 0xbfcfc022),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfc7ad17, 0x3edc4110, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0408591, 0xbe8bc56c,
             0x3ed679e5, 0x00000000, 0xbf199e7d, 0xbe63c1e5, 0x00000000,
         ]),
@@ -1329,7 +1335,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf6063bb, 0xbfd00e97),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4081250a, 0x3ef3c335, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04095ca, 0xbe986a97,
             0x3ecdaeb2, 0x00000000, 0xbf00e731, 0xbe7c4868, 0x00000000,
         ]),
@@ -1337,7 +1343,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf5dc2ca, 0xbfd042ad),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4076af5d, 0x3f02665f, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040a238, 0xbea48362,
             0x3ec4242b, 0x00000000, 0xbed19cdd, 0xbe8710c6, 0x00000000,
         ]),
@@ -1345,7 +1351,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf5b6db7, 0xbfd0563e),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4069f394, 0xbb83a05c, 0x411cf5c3, 0x00000000, 0x00000000, 0xc02f2665, 0xbeadcad2,
             0x3ebbf7ff, 0x00000000, 0xbea4cb0f, 0xbe8d2cd9, 0x00000000,
         ]),
@@ -1353,7 +1359,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf592dd0, 0xbfd0305f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405bf014, 0xc092b2c1, 0x411cf5c3, 0x00000000, 0x00000000, 0x3fc5f257, 0xbea9f7b2,
             0x3ebf6f23, 0x00000000, 0xbe84b968, 0xbeade9e8, 0x00000000,
         ]),
@@ -1361,7 +1367,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf572241, 0xbfcfe3ea),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405d4917, 0x3ee2fe68, 0x411cf5c3, 0x00000000, 0x00000000, 0x403b65f1, 0xbe9fb4a0,
             0x3ec81348, 0x00000000, 0xbe5554ce, 0xbeae8f5b, 0x00000000,
         ]),
@@ -1369,7 +1375,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf556215, 0xbfcf7ea8),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4057b5e5, 0x3f1ab99d, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f0b7c, 0xbe938988,
             0x3ed135ba, 0x00000000, 0xbe2398e9, 0xbea31f2a, 0x00000000,
         ]),
@@ -1377,7 +1383,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf53f2d5, 0xbfcf0670),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4051d23a, 0x3f132721, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f3e06, 0xbe86c82e,
             0x3ed9a567, 0x00000000, 0xbde507b0, 0xbe9904a6, 0x00000000,
         ]),
@@ -1385,7 +1391,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf52d440, 0xbfce7e0f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404c0229, 0x3f0b443f, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f4a8f, 0xbe731461,
             0x3ee14f11, 0x00000000, 0xbd846bae, 0xbe90b32b, 0x00000000,
         ]),
@@ -1393,7 +1399,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf5205a8, 0xbfcde82b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40464f05, 0x3f04f29f, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f537f, 0xbe57b8a8,
             0x3ee82b10, 0x00000000, 0xbc96db61, 0xbe8a1882, 0x00000000,
         ]),
@@ -1401,7 +1407,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf518624, 0xbfcd4761),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4040bde1, 0x3f002f6b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f5a57, 0xbe3b9673,
             0x3eee32eb, 0x00000000, 0x3cdb15d0, 0xbe851cbc, 0x00000000,
         ]),
@@ -1409,7 +1415,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf515493, 0xbfcc9e43),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x403b5324, 0x3ef9c7d5, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f5f44, 0xbe1ec7b8,
             0x3ef360f6, 0x00000000, 0x3d90c079, 0xbe81a76c, 0x00000000,
         ]),
@@ -1417,7 +1423,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf51211f, 0xbfcbfb5e),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc02dffe4, 0x3ef228b0, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f6393, 0xbe016700,
             0x3ef7b057, 0x00000000, 0x39050f85, 0xbe7b7610, 0x00000000,
         ]),
@@ -1425,7 +1431,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf50ac1e, 0xbfcb676d),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc025b133, 0x3ee6cbe2, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f69ed, 0xbdc71df8,
             0x3efb1d13, 0x00000000, 0xbd89a12c, 0xbe6fc55a, 0x00000000,
         ]),
@@ -1433,7 +1439,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf5015cb, 0xbfcadd14),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbeb42002, 0x3ed98071, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f720a, 0xbd8ab545,
             0x3efda3f8, 0x00000000, 0xbdb4b402, 0xbe620485, 0x00000000,
         ]),
@@ -1441,7 +1447,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4f58e8, 0xbfca5ab0),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01b644f, 0x3eca1e3f, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f7b35, 0xbd1b958f,
             0x3eff429d, 0x00000000, 0xbe1a43aa, 0xbe5220aa, 0x00000000,
         ]),
@@ -1449,7 +1455,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4e5d98, 0xbfc9dfda),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0141a2f, 0x3eb7c931, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f862e, 0xbc04ae2b,
             0x3efff767, 0x00000000, 0xbe56bddd, 0xbe3f2fd5, 0x00000000,
         ]),
@@ -1457,7 +1463,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4d2607, 0xbfc96a34),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00d3b08, 0x3ea2d339, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f92e5, 0x3cb2c909,
             0x3effc18a, 0x00000000, 0xbe87df21, 0xbe2982ee, 0x00000000,
         ]),
@@ -1465,7 +1471,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4bb261, 0xbfc90393),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00b7252, 0x4059941e, 0x411cf5c3, 0x00000000, 0x00000000, 0x401442c5, 0x3d2bec6f,
             0x3eff18ac, 0x00000000, 0xbea1ad1e, 0xbe0a84c8, 0x00000000,
         ]),
@@ -1473,7 +1479,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4a0764, 0xbfc893de),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00123e2, 0x3e0b8853, 0x411cf5c3, 0x00000000, 0x00000000, 0x403de9c6, 0x3d8f64a5,
             0x3efd7a45, 0x00000000, 0xbebad9eb, 0xbdfc75b9, 0x00000000,
         ]),
@@ -1481,7 +1487,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf481b8a, 0xbfc84570),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0067faa, 0x414b0a44, 0x411cf5c3, 0x00000000, 0x00000000, 0x3ee58c91, 0x3d90b57d,
             0x3efd6e4e, 0x00000000, 0xbed0a996, 0xbd92e9ab, 0x00000000,
         ]),
@@ -1489,7 +1495,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf45f213, 0xbfc80fd9),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfefcc88, 0x3f0f2c2f, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0371411, 0x3d4b0a7e,
             0x3efebd21, 0x00000000, 0xbee46574, 0xbccf18cc, 0x00000000,
         ]),
@@ -1497,7 +1503,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4396c5, 0xbfc7d249),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff881ef, 0x40eef15b, 0x411cf5c3, 0x00000000, 0x00000000, 0xbf7d3e43, 0x3d08dce1,
             0x3eff6d7f, 0x00000000, 0xbef73550, 0xbd984c0e, 0x00000000,
         ]),
@@ -1505,7 +1511,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf4109c4, 0xbfc79157),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff0d2cc, 0x41079903, 0x411cf5c3, 0x00000000, 0x00000000, 0xbf38a152, 0x3ca284ad,
             0x3effcc65, 0x00000000, 0xbf04c082, 0xbdb915d8, 0x00000000,
         ]),
@@ -1513,7 +1519,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf3e5013, 0xbfc726e3),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfd40daa, 0xbe97f56d, 0x411cf5c3, 0x00000000, 0x00000000, 0x4035fd82, 0x3d2515a5,
             0x3eff2abd, 0x00000000, 0xbf0f3d58, 0xbe06bea1, 0x00000000,
         ]),
@@ -1521,7 +1527,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf3b640a, 0xbfc6d57e),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfdeb4f7, 0xc148387f, 0x411cf5c3, 0x00000000, 0x00000000, 0xbef3fe2b, 0x3d2ab2cd,
             0x3eff1bf7, 0x00000000, 0xbf184d82, 0xbd8148be, 0x00000000,
         ]),
@@ -1529,7 +1535,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf384d30, 0xbfc67533),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfce6f01, 0x41821bd2, 0x411cf5c3, 0x00000000, 0x00000000, 0x3fe630f4, 0x3d60de33,
             0x3efe73c2, 0x00000000, 0xbf217e13, 0xbdb2790d, 0x00000000,
         ]),
@@ -1537,7 +1543,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf351043, 0xbfc603b7),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfb86553, 0xbd2d0f7a, 0x411cf5c3, 0x00000000, 0x00000000, 0x403cad91, 0x3da70b23,
             0x3efc9223, 0x00000000, 0xbf2a6464, 0xbd912860, 0x00000000,
         ]),
@@ -1545,7 +1551,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf319ac4, 0xbfc5c438),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfb37f7e, 0x3f585605, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0307808, 0x3d88e885,
             0x3efdb39d, 0x00000000, 0xbf3242de, 0x3c94c951, 0x00000000,
         ]),
@@ -1553,7 +1559,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf2dfb79, 0xbfc590f3),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfaceda8, 0x3f385bfe, 0x411cf5c3, 0x00000000, 0x00000000, 0xc02f7f8f, 0x3d242718,
             0x3eff2d25, 0x00000000, 0xbf394ade, 0xbca78064, 0x00000000,
         ]),
@@ -1561,7 +1567,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf2a38a0, 0xbfc55fd1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfa381de, 0x3e1ae616, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03f6ee5, 0x3c305e29,
             0x3efff0cf, 0x00000000, 0xbf3f6a32, 0xbd6be0bf, 0x00000000,
         ]),
@@ -1569,7 +1575,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf265445, 0xbfc53095),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbf9e5053, 0x3e492c9c, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0402e2c, 0xbc9d849f,
             0x3effcf85, 0x00000000, 0xbf44a015, 0xbdccc456, 0x00000000,
         ]),
@@ -1577,7 +1583,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf224fda, 0xbfc50488),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbf9a127b, 0x3e8d687d, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0404f79, 0xbd497f3d,
             0x3efec208, 0x00000000, 0xbf48feeb, 0xbe1188ef, 0x00000000,
         ]),
@@ -1585,7 +1591,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf1e2ce0, 0xbfc4dd99),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbf969b32, 0x3eb65168, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0406a01, 0xbda1c9e6,
             0x3efcc8d8, 0x00000000, 0xbf4c9154, 0xbe3c0726, 0x00000000,
         ]),
@@ -1593,7 +1599,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf19ed0b, 0xbfc4bdab),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbf93df0b, 0x3ede7540, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04083ce, 0xbdde46b2,
             0x3ef9e56a, 0x00000000, 0xbf4f61b5, 0xbe65b21e, 0x00000000,
         ]),
@@ -1601,7 +1607,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf15923c, 0xbfc4a689),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbf91d3cf, 0x3f02d4cd, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0409d08, 0xbe0cfec5,
             0x3ef61a0f, 0x00000000, 0xbf517aa1, 0xbe87329f, 0x00000000,
         ]),
@@ -1609,7 +1615,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf111e82, 0xbfc499e5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbf906f34, 0x3f15e75e, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040b59d, 0xbe2a5b46,
             0x3ef169f4, 0x00000000, 0xbf52e6c7, 0xbe9affea, 0x00000000,
         ]),
@@ -1617,7 +1623,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf0c9ed8, 0xbfc49758),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbeb026f6, 0x3f282028, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040cd50, 0xbe471d4b,
             0x3eebd922, 0x00000000, 0xbf4fa3bd, 0xbeadee15, 0x00000000,
         ]),
@@ -1625,7 +1631,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf085e1c, 0xbfc4901b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x408d3da3, 0x3f37a1a2, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040e2ad, 0xbe6329a7,
             0x3ee56c7e, 0x00000000, 0xbf330ac0, 0xbebe1aca, 0x00000000,
         ]),
@@ -1633,7 +1639,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf048cf9, 0xbfc477b3),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40868381, 0x3f43527a, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040f370, 0xbe7e657d,
             0x3ede29da, 0x00000000, 0xbf171a12, 0xbeca55f4, 0x00000000,
         ]),
@@ -1641,7 +1647,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbf00de83, 0xbfc461b4),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfc848c1, 0x3f4d5800, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04100be, 0xbe8c5b52,
             0x3ed617ea, 0x00000000, 0xbf18df45, 0xbed4c306, 0x00000000,
         ]),
@@ -1649,7 +1655,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbefaa571, 0xbfc44159),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x407c7f80, 0x406843f4, 0x411cf5c3, 0x00000000, 0x00000000, 0xc01015a8, 0xbe95fc90,
             0x3ecf75fe, 0x00000000, 0xbefe2d53, 0xbee06b04, 0x00000000,
         ]),
@@ -1657,7 +1663,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbef45e6c, 0xbfc410a1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4074374a, 0x3ed6fdc8, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03b0b83, 0xbea15813,
             0x3ec6c1a2, 0x00000000, 0xbeca041f, 0xbeddea4f, 0x00000000,
         ]),
@@ -1665,7 +1671,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbeee468b, 0xbfc3a0b1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x406bd1a8, 0x3debafb6, 0x411cf5c3, 0x00000000, 0x00000000, 0x402f5e0d, 0xbe9b63e3,
             0x3ecb71ef, 0x00000000, 0xbeac7332, 0xbf034a8c, 0x00000000,
         ]),
@@ -1673,7 +1679,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbee8ba24, 0xbfc31035),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40678bb8, 0x400929f2, 0x411cf5c3, 0x00000000, 0x00000000, 0x403a6ccb, 0xbe8f72e9,
             0x3ed408b5, 0x00000000, 0xbe95b60c, 0xbef55752, 0x00000000,
         ]),
@@ -1681,7 +1687,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbee3e2b3, 0xbfc26e4c),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x406299d4, 0x3f597f06, 0x411cf5c3, 0x00000000, 0x00000000, 0x403eb1ff, 0xbe82a1fd,
             0x3edc2957, 0x00000000, 0xbe7e57e8, 0xbee4c3f8, 0x00000000,
         ]),
@@ -1689,7 +1695,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbedfc0b4, 0xbfc1be46),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x405d30de, 0x3f4d49c3, 0x411cf5c3, 0x00000000, 0x00000000, 0x403ef126, 0xbe6a8d74,
             0x3ee38ea4, 0x00000000, 0xbe5131a2, 0xbed57bdc, 0x00000000,
         ]),
@@ -1697,7 +1703,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbedc524f, 0xbfc102e1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4057c3ef, 0x3f4081fd, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f043d, 0xbe4efd0f,
             0x3eea25b3, 0x00000000, 0xbe241465, 0xbec8121d, 0x00000000,
         ]),
@@ -1705,7 +1711,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbed994cf, 0xbfc03eac),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40525e1b, 0x3f356234, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f135d, 0xbe32ad7e,
             0x3eefe7c4, 0x00000000, 0xbdee6bda, 0xbebc7a51, 0x00000000,
         ]),
@@ -1713,7 +1719,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbed78511, 0xbfbf7427),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x404d05af, 0x3f2bef15, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f203e, 0xbe15b8cf,
             0x3ef4cf4f, 0x00000000, 0xbd9591be, 0xbeb2a0cf, 0x00000000,
         ]),
@@ -1721,7 +1727,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbed581b9, 0xbfbeb114),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc01c524c, 0x3f22321b, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f2c39, 0xbdf0732a,
             0x3ef8d7a1, 0x00000000, 0xbe12d772, 0xbea88c8a, 0x00000000,
         ]),
@@ -1729,7 +1735,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbed30a2e, 0xbfbdfd8a),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0141e11, 0x3f16d3e3, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f39f2, 0xbdb49514,
             0x3efbfce4, 0x00000000, 0xbe56e68f, 0xbe9ccc1e, 0x00000000,
         ]),
@@ -1737,7 +1743,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbed0211f, 0xbfbd56e9),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc00c65f9, 0x3f0a063c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f4990, 0xbd701a9c,
             0x3efe3c0d, 0x00000000, 0xbe8b76a5, 0xbe8f8d88, 0x00000000,
         ]),
@@ -1745,7 +1751,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbeccc99d, 0xbfbcbaa5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xc0052a71, 0x3ef7e824, 0x411cf5c3, 0x00000000, 0x00000000, 0x403f5ae1, 0xbcec49ee,
             0x3eff92dd, 0x00000000, 0xbea97422, 0xbe80fd20, 0x00000000,
         ]),
@@ -1753,7 +1759,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbec90720, 0xbfbc274b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbffd6796, 0x3f6a5647, 0x411cf5c3, 0x00000000, 0x00000000, 0x403d4245, 0x39654adc,
             0x3efffffe, 0x00000000, 0xbec547ee, 0xbe6287a9, 0x00000000,
         ]),
@@ -1761,7 +1767,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbec4dadc, 0xbfbba551),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbffe117d, 0xc062fb21, 0x411cf5c3, 0x00000000, 0x00000000, 0x3ff63f93, 0x3ca255b6,
             0x3effcc83, 0x00000000, 0xbeddba48, 0xbe360ac8, 0x00000000,
         ]),
@@ -1769,7 +1775,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbec03ed2, 0xbfbb527c),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbff258f9, 0x402c42d2, 0x411cf5c3, 0x00000000, 0x00000000, 0xc00d17a6, 0x3b91c01b,
             0x3efffd68, 0x00000000, 0xbef01eb5, 0xbddd1d3f, 0x00000000,
         ]),
@@ -1777,7 +1783,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbebb3ee4, 0xbfbada30),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfe08054, 0xbed792c3, 0x411cf5c3, 0x00000000, 0x00000000, 0x40320532, 0x3cad5fb3,
             0x3effc544, 0x00000000, 0xbf033708, 0xbe38f2de, 0x00000000,
         ]),
@@ -1785,7 +1791,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbeb5d6c3, 0xbfba8d26),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfd87b67, 0x3f82d458, 0x411cf5c3, 0x00000000, 0x00000000, 0xc031281f, 0x3bbf36ce,
             0x3efffb89, 0x00000000, 0xbf0bba8c, 0xbdb0e7e2, 0x00000000,
         ]),
@@ -1793,7 +1799,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbeb01128, 0xbfba4573),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfd992b5, 0xbf9e2dd6, 0x411cf5c3, 0x00000000, 0x00000000, 0xc00259e7, 0xbc44a42c,
             0x3effed1e, 0x00000000, 0xbf139798, 0xbdee24cd, 0x00000000,
         ]),
@@ -1801,7 +1807,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbea9f239, 0xbfba01c7),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfd1f73c, 0xc088ec5e, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0053327, 0xbcf76440,
             0x3eff885b, 0x00000000, 0xbf1b0479, 0xbe074786, 0x00000000,
         ]),
@@ -1809,7 +1815,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbea381cf, 0xbfb9cd42),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfc35648, 0xc0228cae, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0333e4a, 0xbd682d0d,
             0x3efe5980, 0x00000000, 0xbf213513, 0xbe1598d5, 0x00000000,
         ]),
@@ -1817,7 +1823,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe9cc58d, 0xbfb9a258),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfbb7d96, 0x3ebc321f, 0x411cf5c3, 0x00000000, 0x00000000, 0xc03fde2e, 0xbdaff433,
             0x3efc3142, 0x00000000, 0xbf266bfe, 0xbe32571c, 0x00000000,
         ]),
@@ -1825,7 +1831,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe95c14a, 0xbfb97fab),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfb70ce9, 0x3ecd3994, 0x411cf5c3, 0x00000000, 0x00000000, 0xc04074e8, 0xbdec3911,
             0x3ef9185f, 0x00000000, 0xbf2ae362, 0xbe5362f1, 0x00000000,
         ]),
@@ -1833,7 +1839,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe8e7934, 0xbfb96664),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfb35c70, 0x3eec63a4, 0x411cf5c3, 0x00000000, 0x00000000, 0xc0408e83, 0xbe13d9fe,
             0x3ef51805, 0x00000000, 0xbf2eb15b, 0xbe745990, 0x00000000,
         ]),
@@ -1842,7 +1848,7 @@ static TRACK_STEPS: [Step; 229] = [
     // 224: at the goal
     Step {
         position: p(0xbe86f208, 0xbfb95827),
-        intrinsic: obs([
+        intrinsic: &obs([
             0xbfb04884, 0x3f05df45, 0x411cf5c3, 0x00000000, 0x00000000, 0xc040a2d5, 0xbe3111bb,
             0x3ef0340b, 0x00000000, 0xbf31de23, 0xbe8a754c, 0x00000000,
         ]),
@@ -1850,7 +1856,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe7e8ef3, 0xbfb92d81),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3fa53e22, 0xc13f64cc, 0x411cf5c3, 0x00000000, 0x00000000, 0xbeedb06f, 0xbe31e749,
             0x3ef00c94, 0x00000000, 0xbf2aee23, 0xbe9ddb73, 0x00000000,
         ]),
@@ -1858,7 +1864,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe6fcb4d, 0xbfb9038f),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3f9f124f, 0xc14121c7, 0x411cf5c3, 0x00000000, 0x00000000, 0xbef964aa, 0xbe31f5ca,
             0x3ef009e4, 0x00000000, 0xbf247869, 0xbe978aea, 0x00000000,
         ]),
@@ -1866,7 +1872,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe61967b, 0xbfb8db43),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3f991335, 0xc14189b2, 0x411cf5c3, 0x00000000, 0x00000000, 0xbef9a6be, 0xbe3211be,
             0x3ef004b6, 0x00000000, 0xbf1e3f06, 0xbe91b6b1, 0x00000000,
         ]),
@@ -1874,7 +1880,7 @@ static TRACK_STEPS: [Step; 229] = [
     },
     Step {
         position: p(0xbe53eae9, 0xbfb8b47b),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x3f934dba, 0xc141e09f, 0x411cf5c3, 0x00000000, 0x00000000, 0xbef973fe, 0xbe322d38,
             0x3eefff9c, 0x00000000, 0xbf184201, 0xbe8c1bf8, 0x00000000,
         ]),
@@ -1904,7 +1910,7 @@ static FAULTS_WITH_NAN: [Point; 4] = [
 static FAULTS_STEPS: [Step; 9] = [
     Step {
         position: p(0xbe4ccccd, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -1913,7 +1919,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 1: NaN intrinsic observation
     Step {
         position: p(0xbe428f5c, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40378c11, 0xc0499c69, 0x411cf5c3, 0x00000000, 0x7fc00000, 0x40071769, 0xbe0a85ff,
             0xbef673d4, 0x00000000, 0x3d67376b, 0xbd262489, 0x00000000,
         ]),
@@ -1922,7 +1928,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 2: NaN position
     Step {
         position: p(0x7fc00000, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40362dd1, 0xbc80accb, 0x411cf5c3, 0x00000000, 0x00000000, 0x403d8ceb, 0xbe25a0b6,
             0xbef23c32, 0x00000000, 0x3de2b94a, 0xbd74ac52, 0x00000000,
         ]),
@@ -1931,7 +1937,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 3: infinite hazard coordinate
     Step {
         position: p(0xbe2e147b, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40300155, 0x3dfbb74c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fbfcb, 0xbe424580,
             0xbeecdb13, 0x00000000, 0x3e26b67a, 0xbd87df8d, 0x00000000,
         ]),
@@ -1940,7 +1946,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 4: position outside the workspace bound
     Step {
         position: p(0x41280000, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4029e1e0, 0x3e148111, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fd1e6, 0xbe5e4cce,
             0xbee69c8d, 0x00000000, 0x3e599cfa, 0xbd99cc8d, 0x00000000,
         ]),
@@ -1949,7 +1955,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 5: intrinsic observation outside its int8 range
     Step {
         position: p(0xbe23d70a, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x42c80000, 0x3e2b0b69, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fcc53, 0xbe7987b7,
             0xbedf89fb, 0x00000000, 0x3e84feaa, 0xbdb0d47c, 0x00000000,
         ]),
@@ -1958,7 +1964,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 6: negative NaN with a payload
     Step {
         position: p(0xbe19999a, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x401e8837, 0x3e45dbb7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fc45f, 0xbe89ee1d,
             0xffc00001, 0x00000000, 0x3e9be57d, 0xbdcc84c3, 0x00000000,
         ]),
@@ -1967,7 +1973,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 7: NaN hazard coordinate
     Step {
         position: p(0xbe0f5c29, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4019531c, 0x3e64ad62, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fbb0b, 0xbe969904,
             0xbecf0488, 0x00000000, 0x3eb17ecb, 0xbdec6245, 0x00000000,
         ]),
@@ -1976,7 +1982,7 @@ static FAULTS_STEPS: [Step; 9] = [
     // 8: valid again: the faults changed no state
     Step {
         position: p(0xbe051eb8, 0x3dcccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40146ebc, 0x3e838794, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fb085, 0xbea2b8ea,
             0xbec5a12c, 0x00000000, 0x3ec5c865, 0xbe07faa5, 0x00000000,
         ]),
@@ -2020,7 +2026,7 @@ static HOLD_WALL: [Point; 26] = [
 static HOLD_STEPS: [Step; 8] = [
     Step {
         position: p(0xbe4ccccd, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2028,7 +2034,7 @@ static HOLD_STEPS: [Step; 8] = [
     },
     Step {
         position: p(0xbe19999a, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40378c11, 0xc0499c69, 0x411cf5c3, 0x00000000, 0x00000000, 0x40071769, 0xbe0a85ff,
             0xbef673d4, 0x00000000, 0x3d67376b, 0xbd262489, 0x00000000,
         ]),
@@ -2036,7 +2042,7 @@ static HOLD_STEPS: [Step; 8] = [
     },
     Step {
         position: p(0xbdcccccd, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40362dd1, 0xbc80accb, 0x411cf5c3, 0x00000000, 0x00000000, 0x403d8ceb, 0xbe25a0b6,
             0xbef23c32, 0x00000000, 0x3de2b94a, 0xbd74ac52, 0x00000000,
         ]),
@@ -2045,7 +2051,7 @@ static HOLD_STEPS: [Step; 8] = [
     // 3: a hazard wall: every candidate is unsafe, hold
     Step {
         position: p(0x00000000, 0x3d4ccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40300155, 0x3dfbb74c, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fbfcb, 0xbe424580,
             0xbeecdb13, 0x00000000, 0x3e26b67a, 0xbd87df8d, 0x00000000,
         ]),
@@ -2053,7 +2059,7 @@ static HOLD_STEPS: [Step; 8] = [
     },
     Step {
         position: p(0x00000000, 0x3d4ccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4029e1e0, 0x3e148111, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fd1e6, 0xbe5e4cce,
             0xbee69c8d, 0x00000000, 0x3e599cfa, 0xbd99cc8d, 0x00000000,
         ]),
@@ -2061,7 +2067,7 @@ static HOLD_STEPS: [Step; 8] = [
     },
     Step {
         position: p(0x00000000, 0x3d4ccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x40240d83, 0x3e2b0b69, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fcc53, 0xbe7987b7,
             0xbedf89fb, 0x00000000, 0x3e84feaa, 0xbdb0d47c, 0x00000000,
         ]),
@@ -2070,7 +2076,7 @@ static HOLD_STEPS: [Step; 8] = [
     // 6: the wall is gone: tracking again
     Step {
         position: p(0x00000000, 0x3d4ccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x401e8837, 0x3e45dbb7, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fc45f, 0xbe89ee1d,
             0xbed7aa2c, 0x00000000, 0x3e9be57d, 0xbdcc84c3, 0x00000000,
         ]),
@@ -2078,7 +2084,7 @@ static HOLD_STEPS: [Step; 8] = [
     },
     Step {
         position: p(0x3ca3d70a, 0x3d4ccccd),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x4019531c, 0x3e64ad62, 0x411cf5c3, 0x00000000, 0x00000000, 0x403fbb0b, 0xbe969904,
             0xbecf0488, 0x00000000, 0x3eb17ecb, 0xbdec6245, 0x00000000,
         ]),
@@ -2550,7 +2556,7 @@ static WORST_STEPS: [Step; 3] = [
     // 0: the worst case: K = 49 candidates, 128 hazards
     Step {
         position: p(0xbca3d70a, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2558,7 +2564,7 @@ static WORST_STEPS: [Step; 3] = [
     },
     Step {
         position: p(0xbc3f5b5c, 0x3bb5c3a0),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2566,7 +2572,7 @@ static WORST_STEPS: [Step; 3] = [
     },
     Step {
         position: p(0xbb5c2290, 0x3c35c3a0),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2582,7 +2588,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 0: a sink is certified
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2591,7 +2597,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 1: pushed sideways: outside the certified circle
     Step {
         position: p(0x00000000, 0x3f82e3a5),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2600,7 +2606,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 2: still outside: the fallback lasts
     Step {
         position: p(0x00000000, 0x3f6c2db1),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2609,7 +2615,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 3: back where it was certified: no alarm
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2618,7 +2624,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 4: the intrinsic observation raises V: alarm
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0xc00ccccd, 0xbfc00000, 0x00000000,
         ]),
@@ -2627,7 +2633,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 5: unchanged: the fallback lasts
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0xc00ccccd, 0xbfc00000, 0x00000000,
         ]),
@@ -2636,7 +2642,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 6: the observation of the certificate again: no alarm
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2644,7 +2650,7 @@ static ALARMS_STEPS: [Step; 14] = [
     },
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2652,7 +2658,7 @@ static ALARMS_STEPS: [Step; 14] = [
     },
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2660,7 +2666,7 @@ static ALARMS_STEPS: [Step; 14] = [
     },
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2668,7 +2674,7 @@ static ALARMS_STEPS: [Step; 14] = [
     },
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2677,7 +2683,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 11: the reading repeated while the policy drove: alarm
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2686,7 +2692,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 12: the same reading: the alarm is latched
     Step {
         position: p(0x00000000, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2695,7 +2701,7 @@ static ALARMS_STEPS: [Step; 14] = [
     // 13: a new reading: no alarm
     Step {
         position: p(0x3c23d70a, 0x00000000),
-        intrinsic: obs([
+        intrinsic: &obs([
             0x00000000, 0x00000000, 0x411cf5c3, 0x00000000, 0x00000000, 0x00000000, 0xbdef37c9,
             0xbef8eaa0, 0x00000000, 0x00000000, 0x00000000, 0x00000000,
         ]),
@@ -2703,7 +2709,7 @@ static ALARMS_STEPS: [Step; 14] = [
     },
 ];
 
-/// The scenes, replayed in order.
+/// The point scenes, replayed in order.
 pub static SCENES: [Scene; 5] = [
     Scene {
         name: "track",
@@ -2733,6 +2739,531 @@ pub static SCENES: [Scene; 5] = [
         name: "alarms",
         path: &ALARMS_PATH,
         steps: &ALARMS_STEPS,
+        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true, frozen_steps: 5 },
+    },
+];
+
+static SWEEPING_WORST_PATH: [Point; 64] = [
+    p(0x00000000, 0x00000000),
+    p(0x3b67b46b, 0x3b0b05d9),
+    p(0x3bb95d22, 0x3bb95d22),
+    p(0x3c169bac, 0x3bfee00e),
+    p(0x3c395d22, 0x3c395d22),
+    p(0x3c734a3e, 0x3c5c1e99),
+    p(0x3c8b05d9, 0x3c8b05d9),
+    p(0x3ca7fc67, 0x3c9c6695),
+    p(0x3cb95d22, 0x3cb95d22),
+    p(0x3cd653af, 0x3ccabdde),
+    p(0x3ce7b46b, 0x3ce7b46b),
+    p(0x3d02557c, 0x3cf91527),
+    p(0x3d0b05d9, 0x3d0b05d9),
+    p(0x3d198120, 0x3d13b637),
+    p(0x3d22317e, 0x3d22317e),
+    p(0x3d30acc4, 0x3d2ae1dc),
+    p(0x3d395d22, 0x3d395d22),
+    p(0x3d47d86a, 0x3d420d80),
+    p(0x3d5088c7, 0x3d5088c7),
+    p(0x3d5f040e, 0x3d593924),
+    p(0x3d67b46b, 0x3d67b46b),
+    p(0x3d762fb2, 0x3d7064c9),
+    p(0x3d7ee010, 0x3d7ee010),
+    p(0x3d86adab, 0x3d83c837),
+    p(0x3d8b05d9, 0x3d8b05d9),
+    p(0x3d92437d, 0x3d8f5e08),
+    p(0x3d969bac, 0x3d969bac),
+    p(0x3d9dd94f, 0x3d9af3da),
+    p(0x3da2317e, 0x3da2317e),
+    p(0x3da96f21, 0x3da689ad),
+    p(0x3dadc750, 0x3dadc750),
+    p(0x3db504f3, 0x3db21f7f),
+    p(0x3db95d22, 0x3db95d22),
+    p(0x3dc09ac5, 0x3dbdb550),
+    p(0x3dc4f2f5, 0x3dc4f2f5),
+    p(0x3dcc3097, 0x3dc94b23),
+    p(0x3dd088c7, 0x3dd088c7),
+    p(0x3dd7c66a, 0x3dd4e0f5),
+    p(0x3ddc1e99, 0x3ddc1e99),
+    p(0x3de35c3c, 0x3de076c7),
+    p(0x3de7b46b, 0x3de7b46b),
+    p(0x3deef20e, 0x3dec0c99),
+    p(0x3df34a3e, 0x3df34a3e),
+    p(0x3dfa87e0, 0x3df7a26c),
+    p(0x3dfee010, 0x3dfee010),
+    p(0x3e030ed9, 0x3e019c1f),
+    p(0x3e053af1, 0x3e053af1),
+    p(0x3e08d9c2, 0x3e076708),
+    p(0x3e0b05d9, 0x3e0b05d9),
+    p(0x3e0ea4ac, 0x3e0d31f1),
+    p(0x3e10d0c3, 0x3e10d0c3),
+    p(0x3e146f95, 0x3e12fcda),
+    p(0x3e169bac, 0x3e169bac),
+    p(0x3e1a3a7e, 0x3e18c7c3),
+    p(0x3e1c6695, 0x3e1c6695),
+    p(0x3e200567, 0x3e1e92ac),
+    p(0x3e22317e, 0x3e22317e),
+    p(0x3e25d050, 0x3e245d96),
+    p(0x3e27fc67, 0x3e27fc67),
+    p(0x3e2b9b39, 0x3e2a287f),
+    p(0x3e2dc750, 0x3e2dc750),
+    p(0x3e316622, 0x3e2ff368),
+    p(0x3e339239, 0x3e339239),
+    p(0x3e37310a, 0x3e35be51),
+];
+
+static SWEEPING_WORST_HAZARDS_0: [Point; 128] = [
+    p(0xbe80bb6f, 0xbda7d029),
+    p(0x403fc4cb, 0x3e16bc64),
+    p(0x403f1352, 0x3e968de8),
+    p(0x403dec01, 0x3ee160c5),
+    p(0x403c4f8f, 0x3f15d451),
+    p(0x403a3efa, 0x3f3a9bd9),
+    p(0x4037bb88, 0x3f5ef04a),
+    p(0x4034c6c6, 0x3f815d9f),
+    p(0x40316287, 0x3f92f350),
+    p(0x402d90e2, 0x3fa42e60),
+    p(0x40295432, 0x3fb5042f),
+    p(0x4024af14, 0x3fc56a5b),
+    p(0x401fa465, 0x3fd556c7),
+    p(0x401a3742, 0x3fe4bfa0),
+    p(0x40146b03, 0x3ff39b66),
+    p(0x400e433b, 0x4000f077),
+    p(0x4007c3b6, 0x4007c3b6),
+    p(0x4000f077, 0x400e433b),
+    p(0x3ff39b66, 0x40146b03),
+    p(0x3fe4bfa0, 0x401a3742),
+    p(0x3fd556c7, 0x401fa465),
+    p(0x3fc56a5b, 0x4024af14),
+    p(0x3fb5042f, 0x40295432),
+    p(0x3fa42e60, 0x402d90e2),
+    p(0x3f92f350, 0x40316287),
+    p(0x3f815d9f, 0x4034c6c6),
+    p(0x3f5ef04a, 0x4037bb88),
+    p(0x3f3a9bd9, 0x403a3efa),
+    p(0x3f15d451, 0x403c4f8f),
+    p(0x3ee160c5, 0x403dec01),
+    p(0x3e968de8, 0x403f1352),
+    p(0x3e16bc64, 0x403fc4cb),
+    p(0x2553c9ca, 0x40400000),
+    p(0xbe16bc64, 0x403fc4cb),
+    p(0xbe968de8, 0x403f1352),
+    p(0xbee160c5, 0x403dec01),
+    p(0xbf15d451, 0x403c4f8f),
+    p(0xbf3a9bd9, 0x403a3efa),
+    p(0xbf5ef04a, 0x4037bb88),
+    p(0xbf815d9f, 0x4034c6c6),
+    p(0xbf92f350, 0x40316287),
+    p(0xbfa42e60, 0x402d90e2),
+    p(0xbfb5042f, 0x40295432),
+    p(0xbfc56a5b, 0x4024af14),
+    p(0xbfd556c7, 0x401fa465),
+    p(0xbfe4bfa0, 0x401a3742),
+    p(0xbff39b66, 0x40146b03),
+    p(0xc000f077, 0x400e433b),
+    p(0xc007c3b6, 0x4007c3b6),
+    p(0xc00e433b, 0x4000f077),
+    p(0xc0146b03, 0x3ff39b66),
+    p(0xc01a3742, 0x3fe4bfa0),
+    p(0xc01fa465, 0x3fd556c7),
+    p(0xc024af14, 0x3fc56a5b),
+    p(0xc0295432, 0x3fb5042f),
+    p(0xc02d90e2, 0x3fa42e60),
+    p(0xc0316287, 0x3f92f350),
+    p(0xc034c6c6, 0x3f815d9f),
+    p(0xc037bb88, 0x3f5ef04a),
+    p(0xc03a3efa, 0x3f3a9bd9),
+    p(0xc03c4f8f, 0x3f15d451),
+    p(0xc03dec01, 0x3ee160c5),
+    p(0xc03f1352, 0x3e968de8),
+    p(0xc03fc4cb, 0x3e16bc64),
+    p(0xc0400000, 0x25d3c9ca),
+    p(0xc03fc4cb, 0xbe16bc64),
+    p(0xc03f1352, 0xbe968de8),
+    p(0xc03dec01, 0xbee160c5),
+    p(0xc03c4f8f, 0xbf15d451),
+    p(0xc03a3efa, 0xbf3a9bd9),
+    p(0xc037bb88, 0xbf5ef04a),
+    p(0xc034c6c6, 0xbf815d9f),
+    p(0xc0316287, 0xbf92f350),
+    p(0xc02d90e2, 0xbfa42e60),
+    p(0xc0295432, 0xbfb5042f),
+    p(0xc024af14, 0xbfc56a5b),
+    p(0xc01fa465, 0xbfd556c7),
+    p(0xc01a3742, 0xbfe4bfa0),
+    p(0xc0146b03, 0xbff39b66),
+    p(0xc00e433b, 0xc000f077),
+    p(0xc007c3b6, 0xc007c3b6),
+    p(0xc000f077, 0xc00e433b),
+    p(0xbff39b66, 0xc0146b03),
+    p(0xbfe4bfa0, 0xc01a3742),
+    p(0xbfd556c7, 0xc01fa465),
+    p(0xbfc56a5b, 0xc024af14),
+    p(0xbfb5042f, 0xc0295432),
+    p(0xbfa42e60, 0xc02d90e2),
+    p(0xbf92f350, 0xc0316287),
+    p(0xbf815d9f, 0xc034c6c6),
+    p(0xbf5ef04a, 0xc037bb88),
+    p(0xbf3a9bd9, 0xc03a3efa),
+    p(0xbf15d451, 0xc03c4f8f),
+    p(0xbee160c5, 0xc03dec01),
+    p(0xbe968de8, 0xc03f1352),
+    p(0xbe16bc64, 0xc03fc4cb),
+    p(0xa61ed758, 0xc0400000),
+    p(0x3e16bc64, 0xc03fc4cb),
+    p(0x3e968de8, 0xc03f1352),
+    p(0x3ee160c5, 0xc03dec01),
+    p(0x3f15d451, 0xc03c4f8f),
+    p(0x3f3a9bd9, 0xc03a3efa),
+    p(0x3f5ef04a, 0xc037bb88),
+    p(0x3f815d9f, 0xc034c6c6),
+    p(0x3f92f350, 0xc0316287),
+    p(0x3fa42e60, 0xc02d90e2),
+    p(0x3fb5042f, 0xc0295432),
+    p(0x3fc56a5b, 0xc024af14),
+    p(0x3fd556c7, 0xc01fa465),
+    p(0x3fe4bfa0, 0xc01a3742),
+    p(0x3ff39b66, 0xc0146b03),
+    p(0x4000f077, 0xc00e433b),
+    p(0x4007c3b6, 0xc007c3b6),
+    p(0x400e433b, 0xc000f077),
+    p(0x40146b03, 0xbff39b66),
+    p(0x401a3742, 0xbfe4bfa0),
+    p(0x401fa465, 0xbfd556c7),
+    p(0x4024af14, 0xbfc56a5b),
+    p(0x40295432, 0xbfb5042f),
+    p(0x402d90e2, 0xbfa42e60),
+    p(0x40316287, 0xbf92f350),
+    p(0x4034c6c6, 0xbf815d9f),
+    p(0x4037bb88, 0xbf5ef04a),
+    p(0x403a3efa, 0xbf3a9bd9),
+    p(0x403c4f8f, 0xbf15d451),
+    p(0x403dec01, 0xbee160c5),
+    p(0x403f1352, 0xbe968de8),
+    p(0x403fc4cb, 0xbe16bc64),
+];
+
+static SWEEPING_WORST_HAZARDS_1: [Point; 128] = [
+    p(0xbe7d61c8, 0xbda1edc0),
+    p(0x4040061c, 0x3e19ad99),
+    p(0x403f54a3, 0x3e980682),
+    p(0x403e2d52, 0x3ee2d95f),
+    p(0x403c90e0, 0x3f16909e),
+    p(0x403a804b, 0x3f3b5826),
+    p(0x4037fcd9, 0x3f5fac97),
+    p(0x40350817, 0x3f81bbc6),
+    p(0x4031a3d8, 0x3f935177),
+    p(0x402dd233, 0x3fa48c87),
+    p(0x40299583, 0x3fb56256),
+    p(0x4024f065, 0x3fc5c882),
+    p(0x401fe5b6, 0x3fd5b4ee),
+    p(0x401a7893, 0x3fe51dc7),
+    p(0x4014ac54, 0x3ff3f98d),
+    p(0x400e848c, 0x40011f8a),
+    p(0x40080507, 0x4007f2c9),
+    p(0x400131c8, 0x400e724e),
+    p(0x3ff41e09, 0x40149a16),
+    p(0x3fe54243, 0x401a6655),
+    p(0x3fd5d96a, 0x401fd378),
+    p(0x3fc5ecfe, 0x4024de27),
+    p(0x3fb586d2, 0x40298345),
+    p(0x3fa4b103, 0x402dbff5),
+    p(0x3f9375f3, 0x4031919a),
+    p(0x3f81e042, 0x4034f5d9),
+    p(0x3f5ff590, 0x4037ea9b),
+    p(0x3f3ba11f, 0x403a6e0d),
+    p(0x3f16d997, 0x403c7ea2),
+    p(0x3ee36b50, 0x403e1b14),
+    p(0x3e989873, 0x403f4265),
+    p(0x3e1ad17a, 0x403ff3de),
+    p(0x3b82a2cd, 0x40402f13),
+    p(0xbe12a74e, 0x403ff3de),
+    p(0xbe94835d, 0x403f4265),
+    p(0xbedf563a, 0x403e1b14),
+    p(0xbf14cf0b, 0x403c7ea2),
+    p(0xbf399693, 0x403a6e0d),
+    p(0xbf5deb04, 0x4037ea9b),
+    p(0xbf80dafc, 0x4034f5d9),
+    p(0xbf9270ad, 0x4031919a),
+    p(0xbfa3abbd, 0x402dbff5),
+    p(0xbfb4818c, 0x40298345),
+    p(0xbfc4e7b8, 0x4024de27),
+    p(0xbfd4d424, 0x401fd378),
+    p(0xbfe43cfd, 0x401a6655),
+    p(0xbff318c3, 0x40149a16),
+    p(0xc000af26, 0x400e724e),
+    p(0xc0078265, 0x4007f2c9),
+    p(0xc00e01ea, 0x40011f8a),
+    p(0xc01429b2, 0x3ff3f98d),
+    p(0xc019f5f1, 0x3fe51dc7),
+    p(0xc01f6314, 0x3fd5b4ee),
+    p(0xc0246dc3, 0x3fc5c882),
+    p(0xc02912e1, 0x3fb56256),
+    p(0xc02d4f91, 0x3fa48c87),
+    p(0xc0312136, 0x3f935177),
+    p(0xc0348575, 0x3f81bbc6),
+    p(0xc0377a37, 0x3f5fac97),
+    p(0xc039fda9, 0x3f3b5826),
+    p(0xc03c0e3e, 0x3f16909e),
+    p(0xc03daab0, 0x3ee2d95f),
+    p(0xc03ed201, 0x3e980682),
+    p(0xc03f837a, 0x3e19ad99),
+    p(0xc03fbeaf, 0x3b3c4d26),
+    p(0xc03f837a, 0xbe13cb2f),
+    p(0xc03ed201, 0xbe95154e),
+    p(0xc03daab0, 0xbedfe82b),
+    p(0xc03c0e3e, 0xbf151804),
+    p(0xc039fda9, 0xbf39df8c),
+    p(0xc0377a37, 0xbf5e33fd),
+    p(0xc0348575, 0xbf80ff78),
+    p(0xc0312136, 0xbf929529),
+    p(0xc02d4f91, 0xbfa3d039),
+    p(0xc02912e1, 0xbfb4a608),
+    p(0xc0246dc3, 0xbfc50c34),
+    p(0xc01f6314, 0xbfd4f8a0),
+    p(0xc019f5f1, 0xbfe46179),
+    p(0xc01429b2, 0xbff33d3f),
+    p(0xc00e01ea, 0xc000c164),
+    p(0xc0078265, 0xc00794a3),
+    p(0xc000af26, 0xc00e1428),
+    p(0xbff318c3, 0xc0143bf0),
+    p(0xbfe43cfd, 0xc01a082f),
+    p(0xbfd4d424, 0xc01f7552),
+    p(0xbfc4e7b8, 0xc0248001),
+    p(0xbfb4818c, 0xc029251f),
+    p(0xbfa3abbd, 0xc02d61cf),
+    p(0xbf9270ad, 0xc0313374),
+    p(0xbf80dafc, 0xc03497b3),
+    p(0xbf5deb04, 0xc0378c75),
+    p(0xbf399693, 0xc03a0fe7),
+    p(0xbf14cf0b, 0xc03c207c),
+    p(0xbedf563a, 0xc03dbcee),
+    p(0xbe94835d, 0xc03ee43f),
+    p(0xbe12a74e, 0xc03f95b8),
+    p(0x3b82a2cd, 0xc03fd0ed),
+    p(0x3e1ad17a, 0xc03f95b8),
+    p(0x3e989873, 0xc03ee43f),
+    p(0x3ee36b50, 0xc03dbcee),
+    p(0x3f16d997, 0xc03c207c),
+    p(0x3f3ba11f, 0xc03a0fe7),
+    p(0x3f5ff590, 0xc0378c75),
+    p(0x3f81e042, 0xc03497b3),
+    p(0x3f9375f3, 0xc0313374),
+    p(0x3fa4b103, 0xc02d61cf),
+    p(0x3fb586d2, 0xc029251f),
+    p(0x3fc5ecfe, 0xc0248001),
+    p(0x3fd5d96a, 0xc01f7552),
+    p(0x3fe54243, 0xc01a082f),
+    p(0x3ff41e09, 0xc0143bf0),
+    p(0x400131c8, 0xc00e1428),
+    p(0x40080507, 0xc00794a3),
+    p(0x400e848c, 0xc000c164),
+    p(0x4014ac54, 0xbff33d3f),
+    p(0x401a7893, 0xbfe46179),
+    p(0x401fe5b6, 0xbfd4f8a0),
+    p(0x4024f065, 0xbfc50c34),
+    p(0x40299583, 0xbfb4a608),
+    p(0x402dd233, 0xbfa3d039),
+    p(0x4031a3d8, 0xbf929529),
+    p(0x40350817, 0xbf80ff78),
+    p(0x4037fcd9, 0xbf5e33fd),
+    p(0x403a804b, 0xbf39df8c),
+    p(0x403c90e0, 0xbf151804),
+    p(0x403e2d52, 0xbedfe82b),
+    p(0x403f54a3, 0xbe95154e),
+    p(0x4040061c, 0xbe13cb2f),
+];
+
+static SWEEPING_WORST_HAZARDS_2: [Point; 128] = [
+    p(0xbe7a21ba, 0xbd9a6144),
+    p(0x40403a1d, 0x3e1d73d6),
+    p(0x403f88a4, 0x3e99e9a1),
+    p(0x403e6153, 0x3ee4bc7e),
+    p(0x403cc4e1, 0x3f17822e),
+    p(0x403ab44c, 0x3f3c49b6),
+    p(0x403830da, 0x3f609e27),
+    p(0x40353c18, 0x3f82348d),
+    p(0x4031d7d9, 0x3f93ca3e),
+    p(0x402e0634, 0x3fa5054e),
+    p(0x4029c984, 0x3fb5db1d),
+    p(0x40252466, 0x3fc64149),
+    p(0x402019b7, 0x3fd62db5),
+    p(0x401aac94, 0x3fe5968e),
+    p(0x4014e055, 0x3ff47254),
+    p(0x400eb88d, 0x40015bee),
+    p(0x40083908, 0x40082f2d),
+    p(0x400165c9, 0x400eaeb2),
+    p(0x3ff4860a, 0x4014d67a),
+    p(0x3fe5aa44, 0x401aa2b9),
+    p(0x3fd6416b, 0x40200fdc),
+    p(0x3fc654ff, 0x40251a8b),
+    p(0x3fb5eed3, 0x4029bfa9),
+    p(0x3fa51904, 0x402dfc59),
+    p(0x3f93ddf4, 0x4031cdfe),
+    p(0x3f824843, 0x4035323d),
+    p(0x3f60c593, 0x403826ff),
+    p(0x3f3c7122, 0x403aaa71),
+    p(0x3f17a99a, 0x403cbb06),
+    p(0x3ee50b57, 0x403e5778),
+    p(0x3e9a387a, 0x403f7ec9),
+    p(0x3e1e1188, 0x40403042),
+    p(0x3beaa470, 0x40406b77),
+    p(0xbe0f6740, 0x40403042),
+    p(0xbe92e356, 0x403f7ec9),
+    p(0xbeddb633, 0x403e5778),
+    p(0xbf13ff08, 0x403cbb06),
+    p(0xbf38c690, 0x403aaa71),
+    p(0xbf5d1b01, 0x403826ff),
+    p(0xbf8072fb, 0x4035323d),
+    p(0xbf9208ac, 0x4031cdfe),
+    p(0xbfa343bc, 0x402dfc59),
+    p(0xbfb4198b, 0x4029bfa9),
+    p(0xbfc47fb7, 0x40251a8b),
+    p(0xbfd46c23, 0x40200fdc),
+    p(0xbfe3d4fc, 0x401aa2b9),
+    p(0xbff2b0c2, 0x4014d67a),
+    p(0xc0007b25, 0x400eaeb2),
+    p(0xc0074e64, 0x40082f2d),
+    p(0xc00dcde9, 0x40015bee),
+    p(0xc013f5b1, 0x3ff47254),
+    p(0xc019c1f0, 0x3fe5968e),
+    p(0xc01f2f13, 0x3fd62db5),
+    p(0xc02439c2, 0x3fc64149),
+    p(0xc028dee0, 0x3fb5db1d),
+    p(0xc02d1b90, 0x3fa5054e),
+    p(0xc030ed35, 0x3f93ca3e),
+    p(0xc0345174, 0x3f82348d),
+    p(0xc0374636, 0x3f609e27),
+    p(0xc039c9a8, 0x3f3c49b6),
+    p(0xc03bda3d, 0x3f17822e),
+    p(0xc03d76af, 0x3ee4bc7e),
+    p(0xc03e9e00, 0x3e99e9a1),
+    p(0xc03f4f79, 0x3e1d73d6),
+    p(0xc03f8aae, 0x3bd6ee50),
+    p(0xc03f4f79, 0xbe1004f2),
+    p(0xc03e9e00, 0xbe93322f),
+    p(0xc03d76af, 0xbede050c),
+    p(0xc03bda3d, 0xbf142674),
+    p(0xc039c9a8, 0xbf38edfc),
+    p(0xc0374636, 0xbf5d426d),
+    p(0xc0345174, 0xbf8086b1),
+    p(0xc030ed35, 0xbf921c62),
+    p(0xc02d1b90, 0xbfa35772),
+    p(0xc028dee0, 0xbfb42d41),
+    p(0xc02439c2, 0xbfc4936d),
+    p(0xc01f2f13, 0xbfd47fd9),
+    p(0xc019c1f0, 0xbfe3e8b2),
+    p(0xc013f5b1, 0xbff2c478),
+    p(0xc00dcde9, 0xc0008500),
+    p(0xc0074e64, 0xc007583f),
+    p(0xc0007b25, 0xc00dd7c4),
+    p(0xbff2b0c2, 0xc013ff8c),
+    p(0xbfe3d4fc, 0xc019cbcb),
+    p(0xbfd46c23, 0xc01f38ee),
+    p(0xbfc47fb7, 0xc024439d),
+    p(0xbfb4198b, 0xc028e8bb),
+    p(0xbfa343bc, 0xc02d256b),
+    p(0xbf9208ac, 0xc030f710),
+    p(0xbf8072fb, 0xc0345b4f),
+    p(0xbf5d1b01, 0xc0375011),
+    p(0xbf38c690, 0xc039d383),
+    p(0xbf13ff08, 0xc03be418),
+    p(0xbeddb633, 0xc03d808a),
+    p(0xbe92e356, 0xc03ea7db),
+    p(0xbe0f6740, 0xc03f5954),
+    p(0x3beaa470, 0xc03f9489),
+    p(0x3e1e1188, 0xc03f5954),
+    p(0x3e9a387a, 0xc03ea7db),
+    p(0x3ee50b57, 0xc03d808a),
+    p(0x3f17a99a, 0xc03be418),
+    p(0x3f3c7122, 0xc039d383),
+    p(0x3f60c593, 0xc0375011),
+    p(0x3f824843, 0xc0345b4f),
+    p(0x3f93ddf4, 0xc030f710),
+    p(0x3fa51904, 0xc02d256b),
+    p(0x3fb5eed3, 0xc028e8bb),
+    p(0x3fc654ff, 0xc024439d),
+    p(0x3fd6416b, 0xc01f38ee),
+    p(0x3fe5aa44, 0xc019cbcb),
+    p(0x3ff4860a, 0xc013ff8c),
+    p(0x400165c9, 0xc00dd7c4),
+    p(0x40083908, 0xc007583f),
+    p(0x400eb88d, 0xc0008500),
+    p(0x4014e055, 0xbff2c478),
+    p(0x401aac94, 0xbfe3e8b2),
+    p(0x402019b7, 0xbfd47fd9),
+    p(0x40252466, 0xbfc4936d),
+    p(0x4029c984, 0xbfb42d41),
+    p(0x402e0634, 0xbfa35772),
+    p(0x4031d7d9, 0xbf921c62),
+    p(0x40353c18, 0xbf8086b1),
+    p(0x403830da, 0xbf5d426d),
+    p(0x403ab44c, 0xbf38edfc),
+    p(0x403cc4e1, 0xbf142674),
+    p(0x403e6153, 0xbede050c),
+    p(0x403f88a4, 0xbe93322f),
+    p(0x40403a1d, 0xbe1004f2),
+];
+
+static SWEEPING_WORST_STEPS: [Step; 3] = [
+    // 0: the sweeping worst case: 20 candidates, 128 hazards
+    Step {
+        position: p(0xbb67b46a, 0xbb67b46a),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_WORST_HAZARDS_0,
+    },
+    Step {
+        position: p(0x39ec8980, 0xba2d9d10),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_WORST_HAZARDS_1,
+    },
+    Step {
+        position: p(0x3b6d9476, 0x3b462836),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_WORST_HAZARDS_2,
+    },
+];
+
+static SWEEPING_FAULTS_PATH: [Point; 2] = [p(0x00000000, 0x00000000), p(0x3f000000, 0x00000000)];
+
+static SWEEPING_FAULTS_HAZARDS: [Point; 2] = [p(0x3e99999a, 0x3ecccccd), p(0xbe4ccccd, 0xbee66666)];
+
+static SWEEPING_FAULTS_STEPS: [Step; 4] = [
+    Step {
+        position: p(0xbc23d70a, 0x00000000),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_FAULTS_HAZARDS,
+    },
+    // 1: NaN position
+    Step {
+        position: p(0x7fc00000, 0x00000000),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_FAULTS_HAZARDS,
+    },
+    // 2: position outside the workspace bound
+    Step {
+        position: p(0x40b00000, 0x00000000),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_FAULTS_HAZARDS,
+    },
+    // 3: valid again: the faults changed no state
+    Step {
+        position: p(0xbba3d70a, 0x00000000),
+        intrinsic: &obs([]),
+        hazards: &SWEEPING_FAULTS_HAZARDS,
+    },
+];
+
+/// The sweeping scenes, replayed in order.
+pub static SWEEPING_SCENES: [Scene; 2] = [
+    Scene {
+        name: "sweeping_worst",
+        path: &SWEEPING_WORST_PATH,
+        steps: &SWEEPING_WORST_STEPS,
+        checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true, frozen_steps: 5 },
+    },
+    Scene {
+        name: "sweeping_faults",
+        path: &SWEEPING_FAULTS_PATH,
+        steps: &SWEEPING_FAULTS_STEPS,
         checks: Checks { v_rise_bounds: f32::from_bits(0x40000000), circle: true, frozen_steps: 5 },
     },
 ];
