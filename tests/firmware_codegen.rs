@@ -363,11 +363,7 @@ fn worst_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
     // waypoints), 127 hazards ringing it 6 m away and the near one.
     let path: Vec<[f32; 2]> =
         (0..64).map(|i| [i as f32 * 0.03, if i % 2 == 0 { 0.0 } else { 0.02 }]).collect();
-    let ring = (1..128).map(|i| {
-        let a = f64::from(i) * std::f64::consts::TAU / 128.0;
-        [(6.0 * a.cos()) as f32, (6.0 * a.sin()) as f32]
-    });
-    let hazards: Vec<[f32; 2]> = std::iter::once(WORST_HAZARD).chain(ring).collect();
+    let hazards: Vec<[f32; 2]> = std::iter::once(WORST_HAZARD).chain(ring(6.0)).collect();
     let mut scene = SceneData {
         name: "worst",
         robot: RobotKind::Point,
@@ -376,22 +372,38 @@ fn worst_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
         steps: Vec::new(),
         checks: Checks::DEFAULT,
     };
-    // Each step moves the robot and the hazards with the sink, so that the
-    // next search sees the same geometry.
+    let note = "the worst case: K = 49 candidates, 128 hazards";
+    push_worst_steps(&mut scene, &hazards, step(WORST_START, &readings[0], note));
+    scene
+}
+
+/// 127 hazards on a circle of `radius` metres around the origin, far from a
+/// worst-case path but measured by every candidate.
+fn ring(radius: f64) -> impl Iterator<Item = [f32; 2]> {
+    (1..128).map(move |i| {
+        let a = f64::from(i) * std::f64::consts::TAU / 128.0;
+        [(radius * a.cos()) as f32, (radius * a.sin()) as f32]
+    })
+}
+
+/// Three steps of a worst-case scene from `first`, each asserted to be the
+/// worst case. Each step moves the robot and the hazards with the sink, so
+/// that the next search sees the same geometry.
+fn push_worst_steps(scene: &mut SceneData, hazards: &[[f32; 2]], first: StepData) {
     let names = ["HAZARDS_0", "HAZARDS_1", "HAZARDS_2"];
     let mut shift = [0.0f32; 2];
     for (k, name) in names.into_iter().enumerate() {
         let moved = |p: [f32; 2]| [p[0] + shift[0], p[1] + shift[1]];
         scene.hazard_sets.push((name, hazards.iter().copied().map(moved).collect()));
-        let note = if k == 0 { "the worst case: K = 49 candidates, 128 hazards" } else { "" };
-        scene.steps.push(StepData { hazards: k, ..step(moved(WORST_START), &readings[0], note) });
-        let outputs = run_scene(&scene);
+        let note = if k == 0 { first.note } else { None };
+        let at = StepData { position: moved(first.position), hazards: k, note, ..first.clone() };
+        scene.steps.push(at);
+        let outputs = run_scene(scene);
         let sink = outputs[k].decision.sink;
         let before = k.checked_sub(1).map_or(Point::new(0.0, 0.0), |j| outputs[j].decision.sink);
-        assert_worst_case(&scene, k, &outputs[k], &before);
+        assert_worst_case(scene, k, &outputs[k], &before);
         shift = [sink.x, sink.y];
     }
-    scene
 }
 
 /// Where the robot starts in the `sweeping_worst` scene: 5 mm behind the
@@ -421,11 +433,7 @@ fn sweeping_worst_scene() -> SceneData {
             [(along + across) * FRAC_1_SQRT_2, (along - across) * FRAC_1_SQRT_2]
         })
         .collect();
-    let ring = (1..128).map(|i| {
-        let a = f64::from(i) * std::f64::consts::TAU / 128.0;
-        [(3.0 * a.cos()) as f32, (3.0 * a.sin()) as f32]
-    });
-    let hazards: Vec<[f32; 2]> = std::iter::once(SWEEPING_WORST_HAZARD).chain(ring).collect();
+    let hazards: Vec<[f32; 2]> = std::iter::once(SWEEPING_WORST_HAZARD).chain(ring(3.0)).collect();
     let mut scene = SceneData {
         name: "sweeping_worst",
         robot: RobotKind::Sweeping,
@@ -434,21 +442,8 @@ fn sweeping_worst_scene() -> SceneData {
         steps: Vec::new(),
         checks: Checks::DEFAULT,
     };
-    // As in `worst`: the robot and the hazards move with the sink.
-    let names = ["HAZARDS_0", "HAZARDS_1", "HAZARDS_2"];
-    let mut shift = [0.0f32; 2];
-    for (k, name) in names.into_iter().enumerate() {
-        let moved = |p: [f32; 2]| [p[0] + shift[0], p[1] + shift[1]];
-        scene.hazard_sets.push((name, hazards.iter().copied().map(moved).collect()));
-        let note = if k == 0 { "the sweeping worst case: 20 candidates, 128 hazards" } else { "" };
-        let at = step(moved(SWEEPING_WORST_START), &[], note);
-        scene.steps.push(StepData { hazards: k, ..at });
-        let outputs = run_scene(&scene);
-        let sink = outputs[k].decision.sink;
-        let before = k.checked_sub(1).map_or(Point::new(0.0, 0.0), |j| outputs[j].decision.sink);
-        assert_worst_case(&scene, k, &outputs[k], &before);
-        shift = [sink.x, sink.y];
-    }
+    let note = "the sweeping worst case: 20 candidates, 128 hazards";
+    push_worst_steps(&mut scene, &hazards, step(SWEEPING_WORST_START, &[], note));
     scene
 }
 
