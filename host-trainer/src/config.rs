@@ -59,6 +59,22 @@ impl GoalConfig {
     }
 }
 
+/// Training among hazards, for the E2E baseline: every episode runs in a fresh seeded map of
+/// `level`, from its start to its goal, and the observation carries the nearest hazards
+/// (`sim_harness::baseline::observe`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HazardTask {
+    /// Map level, 1 to 3.
+    pub level: u8,
+    /// Reward subtracted on every step that ends with the robot's centre in a hazard (the
+    /// authors' C = 0.01).
+    pub penalty: f64,
+    /// A collision ends the episode, as in the evaluation (terminal: no bootstrapping); the
+    /// authors' runs go on through the hazard.
+    pub collision_ends: bool,
+}
+
 /// Every setting of one training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -133,8 +149,11 @@ pub struct TrainConfig {
     pub progress_scale: f64,
     /// Reward on arrival.
     pub arrival_bonus: f64,
-    /// The goal distribution.
+    /// The goal distribution (without `hazards`).
     pub goals: GoalConfig,
+    /// Train among hazards (E2E); absent: the hazard-free goal task.
+    #[serde(default)]
+    pub hazards: Option<HazardTask>,
     /// Environment steps between two CSV log rows.
     pub log_every: usize,
     /// Environment steps between two checkpoints (0: only at the end).
@@ -185,6 +204,7 @@ impl TrainConfig {
                 max_episode_steps: 400,
                 tolerance: None,
             },
+            hazards: None,
             log_every: 2_000,
             checkpoint_every: 0,
         };
@@ -301,6 +321,26 @@ impl TrainConfig {
             "probabilities in [0, 1]",
         )?;
         blind_columns(self.robot, &self.lyap_blind)?;
+        if let Some(task) = &self.hazards {
+            check(
+                self.algo == Algo::Td3,
+                "hazards",
+                self.algo.name().into(),
+                "the hazard task trains the E2E baseline, with td3",
+            )?;
+            check(
+                (1..=3).contains(&task.level),
+                "hazards.level",
+                task.level.to_string(),
+                "1 to 3",
+            )?;
+            check(
+                task.penalty >= 0.0 && task.penalty.is_finite(),
+                "hazards.penalty",
+                task.penalty.to_string(),
+                "finite and non-negative",
+            )?;
+        }
         check(
             self.hidden.iter().chain(&self.lyap_hidden).all(|&h| h > 0),
             "hidden",

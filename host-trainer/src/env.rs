@@ -10,6 +10,14 @@
 //! robot: `[0, 0]`; the point: accelerometer `(0, 0, 9.81)`, gyro, magnetometer and velocimeter
 //! zero; the car: the same with zero ball velocity and a zero ball orientation matrix).
 //!
+//! **Hazards.** With a [`HazardTask`] (the E2E baseline), every episode runs in a fresh seeded
+//! map of the task's level, from a free point to a free goal drawn as above (a goal-conditioned
+//! controller, so that H-E2E can steer it along waypoints; "free" is the planner's clearance,
+//! robot plus hazard radius, inside the map), the observation appends the nearest
+//! hazards (`sim_harness::baseline::observe`), a step that ends in a hazard costs the task's
+//! penalty, and a collision ends the episode if the task says so. Training maps are drawn with
+//! the top bit of the seed set, so they never repeat an evaluation map (seeds `0..2^63`).
+//!
 //! **Goals.** [`GoalSampler`] mixes near goals (the monitor's sink regime, a sink a few tenths
 //! of a metre ahead) with far goals, and on arrival [`EnvBatch`] may draw the next goal around
 //! the robot as it is, still moving, so that the policy and V see moving starts too.
@@ -17,9 +25,11 @@
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use sim_harness::baseline;
+use sim_harness::map::{Level, Map};
 use sim_harness::robot::{Robot, RobotKind, make_robot};
 
-use crate::config::{GoalConfig, TrainConfig};
+use crate::config::{GoalConfig, HazardTask, TrainConfig};
 
 /// Draws goals around a position: distance from the near or the far range, direction uniform.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +62,10 @@ pub struct Transition {
     pub reached: bool,
     /// The episode ran out of steps: not terminal, bootstrap.
     pub truncated: bool,
+    /// The robot's centre ended the step inside a hazard.
+    pub collided: bool,
+    /// Arrival, or a collision that ends the episode: do not bootstrap.
+    pub terminal: bool,
     /// Distance to the goal after the step, metres.
     pub distance: f64,
 }
@@ -65,6 +79,8 @@ pub struct EnvSettings {
     pub progress_scale: f64,
     /// Reward on arrival.
     pub arrival_bonus: f64,
+    /// Train among hazards instead of on an empty floor.
+    pub hazards: Option<HazardTask>,
 }
 
 impl EnvSettings {
@@ -74,6 +90,7 @@ impl EnvSettings {
             goals: c.goals,
             progress_scale: c.progress_scale,
             arrival_bonus: c.arrival_bonus,
+            hazards: c.hazards,
         }
     }
 }
@@ -86,6 +103,8 @@ pub struct GoalEnv {
     goal: [f64; 2],
     steps: usize,
     tolerance: f64,
+    /// The map of the episode, with a hazard task.
+    map: Option<Map>,
 }
 
 impl GoalEnv {
@@ -97,12 +116,16 @@ impl GoalEnv {
             goal: [0.0; 2],
             steps: 0,
             tolerance: settings.goals.tolerance_for(kind),
+            map: None,
         }
     }
 
     /// Observation length.
     pub fn obs_dim(&self) -> usize {
-        self.robot.obs_dim()
+        match self.settings.hazards {
+            Some(_) => baseline::obs_dim(self.robot.as_ref()),
+            None => self.robot.obs_dim(),
+        }
     }
 
     /// Action length.
@@ -143,10 +166,21 @@ impl GoalEnv {
             .collect()
     }
 
-    /// Puts the robot at rest at the origin with a random heading and draws a goal.
+    /// Puts the robot at rest at the origin with a random heading and draws a goal; with a
+    /// hazard task, draws a map and puts the robot at its start, the goal at its goal.
     pub fn reset(&mut self, rng: &mut dyn RngCore) -> Vec<f64> {
-        self.robot.reset(rng, [0.0, 0.0]);
-        self.retarget(rng)
+        let Some(task) = self.settings.hazards else {
+            self.robot.reset(rng, [0.0, 0.0]);
+            return self.retarget(rng);
+        };
+        let map = draw_map(self.robot.kind(), task, rng);
+        let start = free_point(&map, rng, |rng| map.bounds().lerp(rng.random(), rng.random()));
+        self.robot.reset(rng, start);
+        let sampler = GoalSampler { config: self.settings.goals };
+        self.goal = free_point(&map, rng, |rng| sampler.sample(rng, start));
+        self.map = Some(map);
+        self.steps = 0;
+        self.observation()
     }
 
     /// Draws a new goal around the robot as it is (possibly moving) and restarts the step count.
@@ -168,6 +202,10 @@ impl GoalEnv {
     pub fn observation(&self) -> Vec<f64> {
         let mut o = vec![0.0; self.obs_dim()];
         self.robot.observation(self.goal, &mut o);
+        if let Some(map) = &self.map {
+            let intrinsic = o[2..self.robot.obs_dim()].to_vec();
+            baseline::observe(self.robot.position(), &intrinsic, self.goal, map.hazards(), &mut o);
+        }
         o
     }
 
@@ -187,20 +225,61 @@ impl GoalEnv {
         self.steps += 1;
         let distance = self.distance();
         let reached = distance <= self.tolerance;
-        let truncated = !reached && self.steps >= self.settings.goals.max_episode_steps;
+        let collided = self.map.as_ref().is_some_and(|m| m.in_collision(self.robot.position()));
+        let ends = self.settings.hazards.is_some_and(|t| t.collision_ends);
+        let terminal = reached || (collided && ends);
+        let truncated = !terminal && self.steps >= self.settings.goals.max_episode_steps;
         let mut reward = self.settings.progress_scale * (before - distance);
         if reached {
             reward += self.settings.arrival_bonus;
         }
+        if let (true, Some(task)) = (collided, self.settings.hazards) {
+            reward -= task.penalty;
+        }
         Transition {
             obs: self.observation(),
             reward,
-            done: reached || truncated,
+            done: terminal || truncated,
             reached,
             truncated,
+            collided,
+            terminal,
             distance,
         }
     }
+}
+
+/// A training map of `task`'s level, seeded from `rng` with the top bit set (module docs).
+///
+/// # Panics
+/// If 100 draws in a row fail, which the reference maps' keepouts rule out.
+fn draw_map(kind: RobotKind, task: HazardTask, rng: &mut dyn RngCore) -> Map {
+    let level = Level::new(task.level).expect("validated by TrainConfig::validate");
+    (0..100)
+        .find_map(|_| Map::generate(kind, level, rng.next_u64() | 1 << 63).ok())
+        .expect("a reference map generates within 100 seeds")
+        .map
+}
+
+/// The first of `draw`'s points that lies in `map` and clears every hazard by the robot's and
+/// the hazard's radius (the planner's clearance); the last draw after 1000 misses.
+fn free_point(
+    map: &Map,
+    rng: &mut dyn RngCore,
+    mut draw: impl FnMut(&mut dyn RngCore) -> [f64; 2],
+) -> [f64; 2] {
+    let clearance = map.robot().geometry().robot_radius + map.hazard_radius();
+    let free = |p: [f64; 2]| {
+        map.bounds().contains(p) && map.nearest_hazard(p).is_none_or(|(_, d)| d > clearance)
+    };
+    let mut p = draw(rng);
+    for _ in 0..1000 {
+        if free(p) {
+            break;
+        }
+        p = draw(rng);
+    }
+    p
 }
 
 /// One environment's share of a batch step: environment, stream, observation, running return
@@ -255,7 +334,7 @@ impl EnvBatch {
             rngs,
             obs,
             returns: vec![0.0; n],
-            chain_prob: settings.goals.chain_prob,
+            chain_prob: if settings.hazards.is_some() { 0.0 } else { settings.goals.chain_prob },
             parallel: kind == RobotKind::Car,
         }
     }
@@ -368,6 +447,65 @@ mod tests {
         assert_eq!(run(false), run(true));
         let b1 = EnvBatch::new(kind, settings(kind), 2, 11);
         assert_ne!(b1.observations()[0], b1.observations()[1], "streams differ per env");
+    }
+
+    fn hazard_settings(collision_ends: bool) -> EnvSettings {
+        let task = HazardTask { level: 1, penalty: 0.5, collision_ends };
+        EnvSettings { hazards: Some(task), ..settings(RobotKind::Sweeping) }
+    }
+
+    /// Steps the sweeping robot straight into its nearest hazard; returns the transitions.
+    fn drive_into_hazard(env: &mut GoalEnv) -> Vec<Transition> {
+        let mut out = Vec::new();
+        for _ in 0..400 {
+            let obs = env.observation();
+            let (hx, hy) = (obs[2], obs[3]);
+            let n = hx.hypot(hy).max(1e-9);
+            let t = env.step(&[hx / n, hy / n]);
+            let stop = t.collided || t.done;
+            out.push(t);
+            if stop {
+                break;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn hazard_task_observes_hazards_and_charges_collisions() {
+        let mut env = GoalEnv::new(RobotKind::Sweeping, hazard_settings(false));
+        let obs = env.reset(&mut ChaCha8Rng::seed_from_u64(5));
+        assert_eq!(obs.len(), 2 + 16);
+        assert_eq!(env.obs_dim(), 18);
+        let steps = drive_into_hazard(&mut env);
+        let hit = steps.last().expect("at least one step");
+        assert!(hit.collided && !hit.terminal && !hit.done, "{hit:?}");
+        let progress = 10.0 * 0.01;
+        assert!(hit.reward < -0.5 + progress + 1e-9, "penalty charged: {}", hit.reward);
+        assert!(steps[..steps.len() - 1].iter().all(|t| !t.collided));
+
+        let mut env = GoalEnv::new(RobotKind::Sweeping, hazard_settings(true));
+        env.reset(&mut ChaCha8Rng::seed_from_u64(5));
+        let hit = drive_into_hazard(&mut env).pop().expect("a step");
+        assert!(hit.collided && hit.terminal && hit.done && !hit.truncated, "{hit:?}");
+    }
+
+    #[test]
+    fn hazard_task_draws_a_fresh_free_map_each_episode() {
+        let mut env = GoalEnv::new(RobotKind::Sweeping, hazard_settings(true));
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let a = env.reset(&mut rng);
+        let b = env.reset(&mut rng);
+        assert_ne!(a[2..], b[2..], "another map");
+        let clearance = 0.1 + 0.15;
+        for _ in 0..50 {
+            env.reset(&mut rng);
+            let map = env.map.as_ref().expect("a map");
+            for p in [env.robot.position(), env.goal] {
+                assert!(map.bounds().contains(p));
+                assert!(map.nearest_hazard(p).is_some_and(|(_, d)| d > clearance), "{p:?}");
+            }
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 pub mod agent;
 pub mod artifact;
+pub mod baseline;
 pub mod bench;
 pub mod config;
 pub mod diagnose;

@@ -243,7 +243,7 @@ impl Trainer {
         let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
         for s in &steps {
             let t = &s.transition;
-            self.replay.push(&f(&s.obs), &f(&s.action), t.reward as f32, &f(&t.obs), t.reached);
+            self.replay.push(&f(&s.obs), &f(&s.action), t.reward as f32, &f(&t.obs), t.terminal);
             if let Some(r) = s.episode_return {
                 self.episodes += 1;
                 push_recent(&mut self.recent_returns, r);

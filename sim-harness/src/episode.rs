@@ -66,7 +66,7 @@ pub fn step_budget(level: Level) -> usize {
 }
 
 /// A seed for one independent random stream of an episode.
-fn stream(seed: u64, stream: u64) -> u64 {
+pub(crate) fn stream(seed: u64, stream: u64) -> u64 {
     seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15)
 }
 
@@ -81,21 +81,7 @@ pub fn run_episode(
     seed: u64,
     mut trace: Option<&mut Vec<TraceLine>>,
 ) -> Result<EpisodeResult, EpisodeError> {
-    let mut result = EpisodeResult {
-        episode,
-        seed,
-        outcome: Outcome::MapFailed,
-        steps: 0,
-        holds: 0,
-        faults: 0,
-        lyapunov_alarms: 0,
-        circle_alarms: 0,
-        frozen_alarms: 0,
-        first_alarm: None,
-        path_length: 0.0,
-        map_rejected_draws: 0,
-        planner_margin: 0.0,
-    };
+    let mut result = EpisodeResult::empty(episode, seed);
     let map = match &config.map {
         Some(map) => Map::clone(map),
         None => {
@@ -106,7 +92,7 @@ pub fn run_episode(
             generated.map
         }
     };
-    let (planned, margin) = plan_with_fallback(&map, config, seed);
+    let (planned, margin) = plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
     result.planner_margin = margin;
     if let Some(trace) = trace.as_deref_mut() {
         let path = planned.as_ref().map(|p| p.points().to_vec()).unwrap_or_default();
@@ -131,13 +117,14 @@ pub fn run_episode(
 
 /// The path of the largest margin in [`MARGIN_FALLBACKS`] that plans, and that margin; the
 /// last attempt's error if none does.
-fn plan_with_fallback(
+pub(crate) fn plan_with_fallback(
     map: &Map,
-    config: &EpisodeConfig,
+    algorithm: Algorithm,
+    planner_margin: Option<f64>,
     seed: u64,
 ) -> (Result<Path, PlanError>, f64) {
-    let mut planner = PlannerConfig::for_map(map, config.algorithm);
-    let Some(preferred) = config.planner_margin else {
+    let mut planner = PlannerConfig::for_map(map, algorithm);
+    let Some(preferred) = planner_margin else {
         return (plan(map, &planner, stream(seed, 1)), planner.margin);
     };
     let mut last = None;

@@ -7,6 +7,7 @@
 //! rules, and [`metrics`] and [`trace`] record what happened.
 
 pub mod analytic;
+pub mod baseline;
 pub mod board;
 pub mod episode;
 pub mod evaluation;

@@ -1,5 +1,7 @@
 //! Episode outcomes and the paper's metrics over a set of episodes.
 
+use std::io::Write;
+
 use serde::Serialize;
 
 /// How an episode ended.
@@ -47,6 +49,40 @@ pub struct EpisodeResult {
     pub map_rejected_draws: u64,
     /// Planner clearance the path was found with, beyond robot and hazard radius (metres).
     pub planner_margin: f64,
+}
+
+impl Outcome {
+    /// Snake-case name, as the CSV files spell it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::Reached => "reached",
+            Outcome::Collision => "collision",
+            Outcome::Timeout => "timeout",
+            Outcome::MapFailed => "map_failed",
+            Outcome::PlanFailed => "plan_failed",
+        }
+    }
+}
+
+impl EpisodeResult {
+    /// Episode `episode` with seed `seed` before it ran: no map yet.
+    pub fn empty(episode: usize, seed: u64) -> Self {
+        Self {
+            episode,
+            seed,
+            outcome: Outcome::MapFailed,
+            steps: 0,
+            holds: 0,
+            faults: 0,
+            lyapunov_alarms: 0,
+            circle_alarms: 0,
+            frozen_alarms: 0,
+            first_alarm: None,
+            path_length: 0.0,
+            map_rejected_draws: 0,
+            planner_margin: 0.0,
+        }
+    }
 }
 
 /// The paper's metrics over a set of episodes, plus the monitor's own counts.
@@ -122,6 +158,37 @@ impl Summary {
                 .count(),
         }
     }
+}
+
+/// Writes one CSV row per episode, after a header.
+///
+/// # Errors
+/// The writer's.
+pub fn write_csv(out: &mut impl Write, results: &[EpisodeResult]) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,frozen_alarms,first_alarm"
+    )?;
+    for r in results {
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{}",
+            r.episode,
+            r.seed,
+            r.outcome.name(),
+            r.steps,
+            r.holds,
+            r.faults,
+            r.path_length,
+            r.map_rejected_draws,
+            r.planner_margin,
+            r.lyapunov_alarms,
+            r.circle_alarms,
+            r.frozen_alarms,
+            r.first_alarm.map_or(String::new(), |s| s.to_string())
+        )?;
+    }
+    Ok(())
 }
 
 fn mean_std(xs: &[f64]) -> (f64, f64) {

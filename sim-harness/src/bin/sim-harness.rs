@@ -14,7 +14,7 @@ use sim_harness::board::{DropoutMode, Hardware, Stuck, StuckSensor};
 use sim_harness::episode::EpisodeConfig;
 use sim_harness::evaluation::evaluate;
 use sim_harness::map::{Level, Map};
-use sim_harness::metrics::{EpisodeResult, Summary};
+use sim_harness::metrics::{self, EpisodeResult, Summary};
 use sim_harness::planner::Algorithm;
 use sim_harness::plot::plot_episode;
 use sim_harness::robot::RobotKind;
@@ -349,31 +349,7 @@ fn create(path: &Path) -> Result<BufWriter<File>> {
 
 fn write_csv(path: &Path, results: &[EpisodeResult]) -> Result<()> {
     let mut out = create(path)?;
-    writeln!(
-        out,
-        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,frozen_alarms,first_alarm"
-    )?;
-    for r in results {
-        let outcome = serde_json::to_value(&r.outcome)?;
-        let outcome = outcome.as_str().unwrap_or("unknown");
-        writeln!(
-            out,
-            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{}",
-            r.episode,
-            r.seed,
-            outcome,
-            r.steps,
-            r.holds,
-            r.faults,
-            r.path_length,
-            r.map_rejected_draws,
-            r.planner_margin,
-            r.lyapunov_alarms,
-            r.circle_alarms,
-            r.frozen_alarms,
-            r.first_alarm.map_or(String::new(), |s| s.to_string())
-        )?;
-    }
+    metrics::write_csv(&mut out, results)?;
     out.flush().with_context(|| format!("writing {}", path.display()))
 }
 
