@@ -1,4 +1,5 @@
-//! Training curves: one metric against environment steps, one line per run.
+//! Training curves: one metric against environment steps, one line per run, or per group of
+//! runs (seeds) their mean with the band from their minimum to their maximum.
 
 use std::path::Path;
 
@@ -13,6 +14,44 @@ pub struct Curve {
     pub label: String,
     /// `(environment steps, value)` points; NaN values are skipped.
     pub points: Vec<(f64, f64)>,
+    /// `(environment steps, low, high)` of a group of runs, drawn shaded under the line.
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+impl Curve {
+    /// One run.
+    pub fn single(label: String, points: Vec<(f64, f64)>) -> Curve {
+        Curve { label, points, band: Vec::new() }
+    }
+
+    /// The mean of `runs` at every step count that all of them logged with a finite value, and
+    /// their minimum and maximum there. With one run, that run.
+    pub fn mean_of(label: &str, runs: &[Vec<(f64, f64)>]) -> Curve {
+        let Some((first, rest)) = runs.split_first() else {
+            return Curve::single(label.into(), Vec::new());
+        };
+        let at = |run: &Vec<(f64, f64)>, x: f64| {
+            run.iter().find(|p| p.0 == x && p.1.is_finite()).map(|p| p.1)
+        };
+        let (mut points, mut band) = (Vec::new(), Vec::new());
+        for &(x, y) in first.iter().filter(|p| p.1.is_finite()) {
+            let Some(ys) = rest.iter().map(|r| at(r, x)).collect::<Option<Vec<f64>>>() else {
+                continue;
+            };
+            let all = || std::iter::once(y).chain(ys.iter().copied());
+            points.push((x, all().sum::<f64>() / runs.len() as f64));
+            band.push((
+                x,
+                all().fold(f64::INFINITY, f64::min),
+                all().fold(f64::NEG_INFINITY, f64::max),
+            ));
+        }
+        let label = match runs.len() {
+            1 => label.to_owned(),
+            n => format!("{label} (mean of {n} seeds, band min-max)"),
+        };
+        Curve { label, points, band: if runs.len() > 1 { band } else { Vec::new() } }
+    }
 }
 
 const COLOURS: [RGBColor; 6] = [
@@ -44,7 +83,14 @@ fn draw<DB: DrawingBackend>(
 ) -> std::result::Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let finite = || curves.iter().flat_map(|c| c.points.iter().filter(|p| p.1.is_finite()));
+    let bands = || curves.iter().flat_map(|c| c.band.iter().flat_map(|b| [(b.0, b.1), (b.0, b.2)]));
+    let finite = || {
+        curves
+            .iter()
+            .flat_map(|c| c.points.iter().copied())
+            .chain(bands())
+            .filter(|p| p.1.is_finite())
+    };
     let x_max = finite().map(|p| p.0).fold(1.0, f64::max);
     let (lo, hi) =
         finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
@@ -59,6 +105,14 @@ fn draw<DB: DrawingBackend>(
     chart.configure_mesh().x_desc("environment steps").y_desc(y_label).draw().map_err(e)?;
     for (k, c) in curves.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
+        if !c.band.is_empty() {
+            let upper = c.band.iter().map(|&(x, _, hi)| (x, hi));
+            let outline: Vec<(f64, f64)> =
+                upper.chain(c.band.iter().rev().map(|&(x, lo, _)| (x, lo))).collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(outline, colour.mix(0.2).filled())))
+                .map_err(e)?;
+        }
         let pts: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| p.1.is_finite()).collect();
         chart
             .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
@@ -75,4 +129,21 @@ fn draw<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     root.present().map_err(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_of_seeds_keeps_common_steps_and_bands_them() {
+        let a = vec![(0.0, 1.0), (10.0, 2.0), (20.0, f64::NAN)];
+        let b = vec![(0.0, 3.0), (10.0, 6.0), (20.0, 1.0)];
+        let c = Curve::mean_of("td3", &[a.clone(), b]);
+        assert_eq!(c.points, vec![(0.0, 2.0), (10.0, 4.0)]);
+        assert_eq!(c.band, vec![(0.0, 1.0, 3.0), (10.0, 2.0, 6.0)]);
+        assert!(c.label.contains("2 seeds"), "{}", c.label);
+        let one = Curve::mean_of("td3", &[a]);
+        assert_eq!((one.label.as_str(), one.band.len(), one.points.len()), ("td3", 0, 2));
+    }
 }

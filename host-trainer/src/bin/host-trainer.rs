@@ -189,7 +189,8 @@ struct EvalArgs {
 
 #[derive(clap::Args)]
 struct PlotArgs {
-    /// `label=path/to/train.csv`, repeatable.
+    /// `label=path/to/train.csv`, repeatable; runs that share a label are drawn as their mean
+    /// with a min-max band.
     #[arg(long = "run", required = true)]
     runs: Vec<String>,
     /// Column to plot against env_steps.
@@ -443,15 +444,18 @@ fn check_dims(policy: &Mlp, obs_dim: usize, path: &Path) -> Result<()> {
 }
 
 fn plot(a: PlotArgs) -> Result<()> {
-    let mut curves = Vec::new();
+    // Runs that share a label are seeds of one method: one mean curve with its band.
+    let mut groups: Vec<(String, Vec<Vec<(f64, f64)>>)> = Vec::new();
     for run in &a.runs {
         let (label, path) =
             run.split_once('=').with_context(|| format!("--run {run:?}: expected label=path"))?;
-        curves.push(Curve {
-            label: label.into(),
-            points: read_columns(Path::new(path), "env_steps", &a.y)?,
-        });
+        let points = read_columns(Path::new(path), "env_steps", &a.y)?;
+        match groups.iter_mut().find(|(l, _)| l == label) {
+            Some((_, runs)) => runs.push(points),
+            None => groups.push((label.into(), vec![points])),
+        }
     }
+    let curves: Vec<Curve> = groups.iter().map(|(l, runs)| Curve::mean_of(l, runs)).collect();
     plot_curves(&curves, &a.y, &a.out)?;
     println!("wrote {}", a.out.display());
     Ok(())

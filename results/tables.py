@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""Tables I and II of the paper from the per-episode CSVs of this folder.
+
+    python3 results/tables.py            # writes results/table1.{md,csv} and results/table2.md
+
+Reads, for each robot and level L, the closed-loop CSVs that `results/tables.sh` writes:
+  H-Lyapunov  results/{sweeping-analytic,point-shipped,car-shipped}-lL.csv (sim-harness eval)
+  E2E, H-E2E  results/e2e/<robot>-{e2e,h-e2e}-lL.csv (host-trainer baseline)
+and the same with `-noise` before `.csv` for the runs with sensor noise. A cell without its CSV
+says "not run". Planner failures count as episodes that neither collide nor reach.
+"""
+import csv
+import os
+import statistics
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROBOTS = ["sweeping", "point", "car"]
+METHODS = ["E2E", "CPO", "H-E2E", "H-CPO", "H-Lyapunov"]
+# The paper's Table I (safety violation, reach rate) and Table II (steps to reach; None = '-').
+PAPER_SV = {
+    (1, "sweeping"): [0.13, 0.05, 0.27, 0.32, 0.01], (1, "point"): [0.66, 0.05, 0.08, 0.21, 0.04],
+    (1, "car"): [0.27, 0.19, 0.41, 0.18, 0.00], (2, "sweeping"): [0.51, 0.12, 0.67, 0.51, 0.01],
+    (2, "point"): [0.42, 0.10, 0.33, 0.25, 0.05], (2, "car"): [0.61, 0.21, 0.82, 0.36, 0.00],
+    (3, "sweeping"): [0.88, 0.23, 0.83, 0.84, 0.03], (3, "point"): [0.09, 0.12, 0.45, 0.33, 0.06],
+    (3, "car"): [0.79, 0.28, 0.98, 0.38, 0.02],
+}
+PAPER_RR = {
+    (1, "sweeping"): [0.87, 0.75, 0.73, 0.68, 0.99], (1, "point"): [0.25, 0.07, 0.72, 0, 0.96],
+    (1, "car"): [0.73, 0, 0.59, 0.22, 1], (2, "sweeping"): [0.49, 0.48, 0.33, 0.49, 0.99],
+    (2, "point"): [0.02, 0, 0.41, 0, 0.95], (2, "car"): [0.26, 0, 0.18, 0.12, 1],
+    (3, "sweeping"): [0.12, 0.17, 0.15, 0.14, 0.97], (3, "point"): [0, 0, 0.09, 0, 0.94],
+    (3, "car"): [0.02, 0, 0.02, 0, 0.98],
+}
+PAPER_STEPS = {
+    (1, "sweeping"): [120.7, 121.4, 201.7, 192.1, 234.7],
+    (1, "point"): [403.6, 793.8, 409.6, None, 521.9],
+    (1, "car"): [381.1, None, 444.2, 765.5, 417.0],
+    (2, "sweeping"): [325.8, 298.7, 505.9, 503.7, 584.4],
+    (2, "point"): [528.0, None, 887.1, None, 1015.2],
+    (2, "car"): [720.7, None, 858.7, 2297.6, 812.1],
+    (3, "sweeping"): [764.0, 675.4, 1080.9, 1097.9, 1226.9],
+    (3, "point"): [None, None, 1498.4, None, 1948.7],
+    (3, "car"): [1212.5, None, 1678.0, None, 1573.8],
+}
+
+
+def csv_path(method, robot, level, noise):
+    suffix = "-noise" if noise else ""
+    if method == "H-Lyapunov":
+        stem = "sweeping-analytic" if robot == "sweeping" else f"{robot}-shipped"
+        return os.path.join(HERE, f"{stem}-l{level}{suffix}.csv")
+    if method in ("E2E", "H-E2E"):
+        return os.path.join(HERE, "e2e", f"{robot}-{method.lower()}-l{level}{suffix}.csv")
+    return None  # CPO and H-CPO: another issue
+
+
+def measure(path):
+    """(episodes, safety violation, reach rate, steps mean, steps std, plan failures) or None."""
+    if path is None or not os.path.exists(path):
+        return None
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    n = len(rows)
+    steps = [int(r["steps"]) for r in rows if r["outcome"] == "reached"]
+    count = lambda o: sum(r["outcome"] == o for r in rows)
+    mean = statistics.fmean(steps) if steps else None
+    std = statistics.pstdev(steps) if steps else None
+    return n, count("collision") / n, count("reached") / n, mean, std, count("plan_failed")
+
+
+def cell(ours, paper):
+    if ours is None:
+        return f"not run ({paper})" if paper is not None else "not run"
+    return f"**{ours:.2f}** ({paper})" if paper is not None else f"**{ours:.2f}**"
+
+
+def steps_cell(m, paper):
+    p = "-" if paper is None else f"{paper:.1f}"
+    if m is None:
+        return f"not run ({p})"
+    if m[3] is None:
+        return f"**-** ({p})"
+    return f"**{m[3]:.1f} ± {m[4]:.1f}** ({p})"
+
+
+def header(title):
+    return [title, "", "| level | robot | run | " + " | ".join(METHODS) + " | plan failures H-E2E / H-Lyapunov |",
+            "|---|---|---|" + "---|" * (len(METHODS) + 1)]
+
+
+def main():
+    intro = ["# Table I: safety violation and reach rate", "",
+             "Ours in bold, the paper's in brackets; 100 seeded episodes per cell (seeds 0-99, the",
+             "same maps for every method). `noise`: the same episodes with sensor noise",
+             "(`results/tables.sh` states σ). CPO and H-CPO belong to another issue. Planner",
+             "failures count as episodes that neither collide nor reach. Regenerate:",
+             "`bash results/tables.sh` (runs) or `python3 results/tables.py` (tables only).", ""]
+    sv_lines = header("## Safety violation (lower is better)")
+    rr_lines = header("## Reach rate (higher is better)")
+    t2 = ["# Table II: steps to reach", "",
+          "Mean ± std over the episodes that reached, ours in bold, the paper's in brackets",
+          "('-': no episode reached). Regenerate: `python3 results/tables.py`.", "",
+          "| level | robot | " + " | ".join(METHODS) + " |", "|---|---|" + "---|" * len(METHODS)]
+    rows = []
+    for level in (1, 2, 3):
+        for robot in ROBOTS:
+            for noise in (False, True):
+                ms = [measure(csv_path(m, robot, level, noise)) for m in METHODS]
+                if noise and all(m is None for m in ms):
+                    continue
+                run = "noise" if noise else "clean"
+                lead = f"| {level} | {robot} | {run} | "
+                plan = " / ".join(str(m[5]) if m else "-" for m in (ms[2], ms[4]))
+                sv = [cell(m and m[1], p) for m, p in zip(ms, PAPER_SV[level, robot])]
+                rr = [cell(m and m[2], p) for m, p in zip(ms, PAPER_RR[level, robot])]
+                sv_lines.append(lead + " | ".join(sv) + f" | {plan} |")
+                rr_lines.append(lead + " | ".join(rr) + f" | {plan} |")
+                if not noise:
+                    t2.append(f"| {level} | {robot} | " + " | ".join(
+                        steps_cell(m, p) for m, p in zip(ms, PAPER_STEPS[level, robot])) + " |")
+                rows += [[level, robot, run, method, *m] for method, m in zip(METHODS, ms) if m]
+    with open(os.path.join(HERE, "table1.md"), "w") as f:
+        f.write("\n".join(intro + sv_lines + [""] + rr_lines) + "\n")
+    with open(os.path.join(HERE, "table2.md"), "w") as f:
+        f.write("\n".join(t2) + "\n")
+    with open(os.path.join(HERE, "table1.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["level", "robot", "run", "method", "episodes", "safety_violation",
+                    "reach_rate", "steps_mean", "steps_std", "plan_failures"])
+        w.writerows(rows)
+
+
+if __name__ == "__main__":
+    main()
