@@ -7,6 +7,9 @@ use plotters::prelude::*;
 
 use crate::error::{Result, TrainError};
 
+/// One run's `(environment steps, value)` points.
+pub type Run = Vec<(f64, f64)>;
+
 /// One labelled curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curve {
@@ -26,13 +29,11 @@ impl Curve {
 
     /// The mean of `runs` at every step count that all of them logged with a finite value, and
     /// their minimum and maximum there. With one run, that run.
-    pub fn mean_of(label: &str, runs: &[Vec<(f64, f64)>]) -> Curve {
+    pub fn mean_of(label: &str, runs: &[Run]) -> Curve {
         let Some((first, rest)) = runs.split_first() else {
             return Curve::single(label.into(), Vec::new());
         };
-        let at = |run: &Vec<(f64, f64)>, x: f64| {
-            run.iter().find(|p| p.0 == x && p.1.is_finite()).map(|p| p.1)
-        };
+        let at = |run: &Run, x: f64| run.iter().find(|p| p.0 == x && p.1.is_finite()).map(|p| p.1);
         let (mut points, mut band) = (Vec::new(), Vec::new());
         for &(x, y) in first.iter().filter(|p| p.1.is_finite()) {
             let Some(ys) = rest.iter().map(|r| at(r, x)).collect::<Option<Vec<f64>>>() else {

@@ -16,7 +16,7 @@ use host_trainer::evaluate::{
 use host_trainer::log::{MetricLog, read_columns};
 use host_trainer::lyapunov::RiskMargins;
 use host_trainer::nn::Mlp;
-use host_trainer::plot::{Curve, plot_curves};
+use host_trainer::plot::{Curve, Run, plot_curves};
 use host_trainer::postlearn::{PostLearnConfig, post_learn};
 use host_trainer::train::{RunDir, Trainer};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -445,7 +445,7 @@ fn check_dims(policy: &Mlp, obs_dim: usize, path: &Path) -> Result<()> {
 
 fn plot(a: PlotArgs) -> Result<()> {
     // Runs that share a label are seeds of one method: one mean curve with its band.
-    let mut groups: Vec<(String, Vec<Vec<(f64, f64)>>)> = Vec::new();
+    let mut groups: Vec<(String, Vec<Run>)> = Vec::new();
     for run in &a.runs {
         let (label, path) =
             run.split_once('=').with_context(|| format!("--run {run:?}: expected label=path"))?;
