@@ -7,7 +7,10 @@
 # H-Lyapunov is the shipped int8 model through monitor-core (sim-harness eval); E2E and H-E2E
 # are the committed E2E controllers (models/e2e/<robot>, results/e2e.md) through
 # `host-trainer baseline`. Noise, as in results/faults.md: the position reading σ 0.02 m for
-# the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car.
+# the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car. Under noise the
+# monitor's runtime checks are set for a noisy sensor, as results/faults.md advises: the
+# Lyapunov tolerance 4b for point and car; for the sweeping robot, whose b = 2.5 mm is an
+# eighth of its noise and whose circle check trips on the noise alone, 50b and no circle check.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p sim-harness -p host-trainer
@@ -18,6 +21,9 @@ robots=("$@")
 noise_flags() {
   if [[ $1 == sweeping ]]; then echo "--position-noise 0.02"; else echo "--position-noise 0.05 --sensor-noise 0.02"; fi
 }
+noisy_checks() {
+  if [[ $1 == sweeping ]]; then echo "--v-rise-bounds 50 --no-circle-check"; else echo "--v-rise-bounds 4"; fi
+}
 lyapunov_csv() {
   if [[ $1 == sweeping ]]; then echo "results/sweeping-analytic-l$2$3.csv"; else echo "results/$1-shipped-l$2$3.csv"; fi
 }
@@ -25,11 +31,11 @@ lyapunov_csv() {
 for robot in "${robots[@]}"; do
   for level in 1 2 3; do
     for run in clean noise; do
-      flags="" suffix=""
-      if [[ $run == noise ]]; then flags="$(noise_flags "$robot")" suffix="-noise"; fi
+      flags="" checks="" suffix=""
+      if [[ $run == noise ]]; then flags="$(noise_flags "$robot")" checks="$(noisy_checks "$robot")" suffix="-noise"; fi
       echo "== $robot level $level $run"
       # shellcheck disable=SC2086
-      "$bin/sim-harness" eval --robot "$robot" --level "$level" --episodes 100 --seed 0 $flags \
+      "$bin/sim-harness" eval --robot "$robot" --level "$level" --episodes 100 --seed 0 $flags $checks \
         --csv "$(lyapunov_csv "$robot" "$level" "$suffix")" | tail -1
       [[ -d models/e2e/$robot ]] || continue
       for method in e2e h-e2e; do
