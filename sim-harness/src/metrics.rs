@@ -123,6 +123,25 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The header cells of [`Summary::paper_cells`].
+    pub const PAPER_HEADER: &'static str =
+        "safety violation | reach rate | steps to reach | timeouts | plan failures | map failures";
+
+    /// The paper's metrics and the episodes lost before or after the loop, as markdown table
+    /// cells (no outer bars): the columns of [`Summary::PAPER_HEADER`].
+    pub fn paper_cells(&self) -> String {
+        format!(
+            "{:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {}",
+            self.safety_violation,
+            self.reach_rate,
+            self.steps_mean,
+            self.steps_std,
+            self.timeouts,
+            self.plan_failures,
+            self.map_failures
+        )
+    }
+
     /// Summarises `results`.
     pub fn of(results: &[EpisodeResult]) -> Self {
         let n = results.len();

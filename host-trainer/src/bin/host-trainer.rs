@@ -492,23 +492,15 @@ fn run_baseline(a: BaselineArgs) -> Result<()> {
     let results = baseline::evaluate(&policy, &config, a.episodes, a.seed);
     let wall = started.elapsed().as_secs_f64();
     let s = Summary::of(&results);
-    println!(
-        "| robot | level | method | episodes | seed | safety violation | reach rate | steps to reach | timeouts | plan failures | map failures | wall s |"
-    );
+    println!("| robot | level | method | episodes | seed | {} | wall s |", Summary::PAPER_HEADER);
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let method = if a.method == Method::E2e { "e2e" } else { "h-e2e" };
     println!(
-        "| {robot} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {} | {wall:.1} |",
+        "| {robot} | {} | {method} | {} | {} | {} | {wall:.1} |",
         a.level,
-        if a.method == Method::E2e { "e2e" } else { "h-e2e" },
         s.episodes,
         a.seed,
-        s.safety_violation,
-        s.reach_rate,
-        s.steps_mean,
-        s.steps_std,
-        s.timeouts,
-        s.plan_failures,
-        s.map_failures,
+        s.paper_cells()
     );
     if let Some(path) = &a.csv {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -311,22 +311,17 @@ fn load_map(path: &Path, robot: RobotKind) -> Result<Map> {
 
 fn print_summary(args: &EvalArgs, s: &Summary, wall: f64) {
     println!(
-        "| robot | level | episodes | seed | safety violation | reach rate | steps to reach | timeouts | plan failures | map failures | hold fraction | faults | wall s | holds | V-rise alarms | circle alarms | frozen alarms | alarmed episodes | alarmed collisions |"
+        "| robot | level | episodes | seed | {} | hold fraction | faults | wall s | holds | V-rise alarms | circle alarms | frozen alarms | alarmed episodes | alarmed collisions |",
+        Summary::PAPER_HEADER
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     println!(
-        "| {} | {} | {} | {} | {:.2} | {:.2} | {:.1} ± {:.1} | {} | {} | {} | {:.3} | {} | {:.1} | {} | {} | {} | {} | {} | {} |",
+        "| {} | {} | {} | {} | {} | {:.3} | {} | {:.1} | {} | {} | {} | {} | {} | {} |",
         args.robot,
         args.level,
         s.episodes,
         args.seed,
-        s.safety_violation,
-        s.reach_rate,
-        s.steps_mean,
-        s.steps_std,
-        s.timeouts,
-        s.plan_failures,
-        s.map_failures,
+        s.paper_cells(),
         s.hold_fraction,
         s.faults,
         wall,
