@@ -11,6 +11,7 @@ use sim_harness::robot::RobotKind;
 
 use crate::error::{Result, TrainError};
 use crate::export::robot::RobotSpec;
+use crate::ppo::PpoConfig;
 
 /// Which learner to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -20,6 +21,8 @@ pub enum Algo {
     Colearn,
     /// Plain TD3, the baseline of the training-curve figure (no V, no Lyapunov-Q).
     Td3,
+    /// PPO with the clipped surrogate, the on-policy baseline of the figure ([`crate::ppo`]).
+    Ppo,
 }
 
 impl Algo {
@@ -28,6 +31,7 @@ impl Algo {
         match self {
             Algo::Colearn => "colearn",
             Algo::Td3 => "td3",
+            Algo::Ppo => "ppo",
         }
     }
 }
@@ -158,6 +162,11 @@ pub struct TrainConfig {
     pub log_every: usize,
     /// Environment steps between two checkpoints (0: only at the end).
     pub checkpoint_every: usize,
+    /// PPO's settings (absent in configs older than PPO: the defaults). PPO also reads
+    /// `num_envs`, `hidden`, `gamma`, `start_steps` (warm-up of the input scaling only) and the
+    /// environment's settings, and none of the replay, critic or Lyapunov fields.
+    #[serde(default)]
+    pub ppo: PpoConfig,
 }
 
 impl TrainConfig {
@@ -207,6 +216,7 @@ impl TrainConfig {
             hazards: None,
             log_every: 2_000,
             checkpoint_every: 0,
+            ppo: PpoConfig::default(),
         };
         match robot {
             RobotKind::Sweeping => TrainConfig {
@@ -321,6 +331,7 @@ impl TrainConfig {
             "probabilities in [0, 1]",
         )?;
         blind_columns(self.robot, &self.lyap_blind)?;
+        self.ppo.validate()?;
         if let Some(task) = &self.hazards {
             check(
                 self.algo == Algo::Td3,
@@ -443,7 +454,7 @@ mod tests {
     #[test]
     fn defaults_validate() {
         for robot in RobotKind::ALL {
-            for algo in [Algo::Colearn, Algo::Td3] {
+            for algo in [Algo::Colearn, Algo::Td3, Algo::Ppo] {
                 TrainConfig::defaults(robot, algo).validate().unwrap();
             }
         }

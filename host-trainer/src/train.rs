@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{Agent, UpdateStats};
-use crate::config::TrainConfig;
+use crate::config::{Algo, TrainConfig};
 use crate::env::{EnvBatch, EnvSettings, GoalEnv};
 use crate::error::{Result, TrainError};
 use crate::evaluate::{reach_rate, stack, unstack};
@@ -85,12 +85,16 @@ impl Accum {
 }
 
 impl Trainer {
-    /// A fresh run.
+    /// A fresh run of TD3 or co-learning.
     ///
     /// # Errors
-    /// [`TrainError::Invalid`] if the configuration is out of range.
+    /// [`TrainError::Invalid`] if the configuration is out of range or asks for PPO.
     pub fn new(config: TrainConfig) -> Result<Trainer> {
         config.validate()?;
+        if config.algo == Algo::Ppo {
+            let why = "an off-policy learner: PPO trains with crate::ppo::PpoTrainer";
+            return Err(TrainError::Invalid { name: "algo", value: "ppo".into(), why });
+        }
         let env = GoalEnv::new(config.robot, EnvSettings::from_config(&config));
         let (od, ad) = (env.obs_dim(), env.action_dim());
         let sink: Vec<f32> = env.sink_obs().iter().map(|&x| x as f32).collect();
@@ -310,7 +314,7 @@ impl Trainer {
 }
 
 /// Keeps the last 50 finished episodes.
-fn push_recent<T>(q: &mut VecDeque<T>, x: T) {
+pub(crate) fn push_recent<T>(q: &mut VecDeque<T>, x: T) {
     if q.len() == 50 {
         q.pop_front();
     }

@@ -13,12 +13,13 @@ use host_trainer::env::{EnvSettings, GoalEnv};
 use host_trainer::evaluate::{
     LyapunovQuality, ObsBox, ReachSummary, collect, lyapunov_quality, reach_rate,
 };
+use host_trainer::learner::Learner;
 use host_trainer::log::{MetricLog, read_columns};
 use host_trainer::lyapunov::RiskMargins;
 use host_trainer::nn::Mlp;
 use host_trainer::plot::{Curve, plot_curves};
 use host_trainer::postlearn::{PostLearnConfig, post_learn};
-use host_trainer::train::{RunDir, Trainer};
+use host_trainer::train::RunDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use sim_harness::baseline::{self, BaselineConfig, Guidance, Noise};
 use sim_harness::map::Level;
@@ -100,7 +101,7 @@ struct TrainArgs {
     /// Robot (defaults come from it); overrides the TOML file.
     #[arg(long)]
     robot: Option<RobotKind>,
-    /// Learner: colearn or td3.
+    /// Learner: colearn, td3 or ppo.
     #[arg(long, value_parser = parse_algo)]
     algo: Option<Algo>,
     /// Environment steps.
@@ -224,7 +225,8 @@ fn parse_algo(s: &str) -> Result<Algo, String> {
     match s {
         "colearn" => Ok(Algo::Colearn),
         "td3" => Ok(Algo::Td3),
-        _ => Err(format!("unknown algo {s:?}: expected colearn or td3")),
+        "ppo" => Ok(Algo::Ppo),
+        _ => Err(format!("unknown algo {s:?}: expected colearn, td3 or ppo")),
     }
 }
 
@@ -260,23 +262,25 @@ fn train(a: TrainArgs) -> Result<()> {
     let dir = RunDir(a.out.clone());
     std::fs::create_dir_all(&dir.0).with_context(|| format!("creating {}", dir.0.display()))?;
     let mut trainer = if a.resume {
-        let mut t = Trainer::load(&dir.checkpoint())?;
+        // The run's own config says which learner wrote the checkpoint.
+        let algo = TrainConfig::from_toml_file(&dir.config())?.algo;
+        let mut t = Learner::load(&dir.checkpoint(), algo)?;
         if let Some(s) = a.steps {
-            t.config.steps = s;
+            t.config_mut().steps = s;
         }
         t
     } else {
         let _ = std::fs::remove_file(dir.log());
-        Trainer::new(config_of(&a)?)?
+        Learner::new(config_of(&a)?)?
     };
-    std::fs::write(dir.config(), trainer.config.to_toml())
+    std::fs::write(dir.config(), trainer.config().to_toml())
         .with_context(|| dir.config().display().to_string())?;
     let mut log = MetricLog::append(&dir.log())?;
-    let bar = ProgressBar::new(trainer.config.steps as u64);
+    let bar = ProgressBar::new(trainer.config().steps as u64);
     bar.set_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}",
     )?);
-    bar.set_position(trainer.env_steps as u64);
+    bar.set_position(trainer.env_steps() as u64);
     trainer.run(&mut log, Some(&dir.checkpoint()), &mut |steps, msg| {
         bar.set_position(steps as u64);
         if !msg.is_empty() {
@@ -284,14 +288,14 @@ fn train(a: TrainArgs) -> Result<()> {
         }
     })?;
     bar.finish();
-    let c = &trainer.config;
-    let policy = trainer.agent.export_actor();
-    let v = trainer.agent.tnlf.as_ref().map(|t| t.export_v(&trainer.agent.norm));
+    let c = trainer.config();
+    let policy = trainer.export_policy();
+    let v = trainer.export_v();
     let provenance = Provenance {
         robot: c.robot,
         algo: c.algo.name().into(),
         seed: c.seed,
-        steps: trainer.env_steps,
+        steps: trainer.env_steps(),
         git_commit: git_commit(),
         sink: trainer.sink().to_vec(),
         abs_v_sink: None,
@@ -299,7 +303,7 @@ fn train(a: TrainArgs) -> Result<()> {
         lyapunov: None,
         config: c.to_toml(),
     };
-    println!("wall seconds (training): {:.1}", trainer.elapsed_before);
+    println!("wall seconds (training): {:.1}", trainer.elapsed());
     let art = measure(
         policy,
         v,

@@ -27,15 +27,21 @@ impl Adam {
     /// Adam for `mlp` with PyTorch's defaults: betas (0.9, 0.999), eps 1e-8,
     /// no clipping.
     pub fn new(mlp: &Mlp, lr: f32) -> Self {
-        let n = mlp.parameter_count();
+        Self::for_vector(mlp.parameter_count(), lr)
+    }
+
+    /// Adam for a plain vector of `len` parameters that lives outside any network (a Gaussian
+    /// policy's log-std), with the same defaults as [`Adam::new`]; step it with
+    /// [`Adam::step_vector`].
+    pub fn for_vector(len: usize, lr: f32) -> Self {
         Self {
             lr,
             beta1: 0.9,
             beta2: 0.999,
             eps: 1e-8,
             max_norm: None,
-            m: vec![0.0; n],
-            v: vec![0.0; n],
+            m: vec![0.0; len],
+            v: vec![0.0; len],
             steps: 0,
         }
     }
@@ -89,6 +95,19 @@ impl Adam {
                 (m, v) = (m_rest, v_rest);
             }
         }
+    }
+
+    /// One update of the plain vector `params` along `grads` (clipped by their own norm).
+    ///
+    /// # Panics
+    /// If `params`, `grads` and this optimiser's moments differ in length.
+    pub fn step_vector(&mut self, params: &mut [f32], grads: &[f32]) {
+        assert_eq!(params.len(), grads.len(), "one gradient per parameter");
+        assert_eq!(self.m.len(), params.len(), "Adam built for another length");
+        let norm = grads.iter().map(|&g| f64::from(g) * f64::from(g)).sum::<f64>().sqrt() as f32;
+        let clip = self.max_norm.map_or(1.0, |max| (max / (norm + 1e-6)).min(1.0));
+        self.steps += 1;
+        self.rule(clip).apply(params, grads, &mut self.m, &mut self.v);
     }
 }
 
