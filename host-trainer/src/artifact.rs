@@ -19,7 +19,7 @@ use crate::nn::Mlp;
 pub struct Provenance {
     /// The robot.
     pub robot: RobotKind,
-    /// `colearn`, `td3` or `postlearn`.
+    /// `colearn`, `td3`, `ppo` or `postlearn`.
     pub algo: String,
     /// Seed of the run.
     pub seed: u64,
@@ -29,7 +29,7 @@ pub struct Provenance {
     pub git_commit: String,
     /// The raw sink observation `s_o`.
     pub sink: Vec<f32>,
-    /// `|V(s_o)|` of `v.json` as saved; `None` for a controller without V (plain TD3), which
+    /// `|V(s_o)|` of `v.json` as saved; `None` for a controller without V (plain TD3, PPO), which
     /// JSON writes as `null`.
     pub abs_v_sink: Option<f64>,
     /// Control quality measured at export.
@@ -45,7 +45,7 @@ pub struct Provenance {
 pub struct Artifact {
     /// The policy.
     pub policy: Mlp,
-    /// V (absent for plain TD3).
+    /// V (absent for plain TD3 and PPO).
     pub v: Option<Mlp>,
     /// Visited-observation statistics.
     pub obs_box: ObsBox,

@@ -11,7 +11,7 @@ use crate::error::{Result, TrainError};
 pub struct LogRow {
     /// Environment steps so far.
     pub env_steps: usize,
-    /// Gradient updates so far.
+    /// Gradient updates so far (PPO: minibatch steps).
     pub updates: u64,
     /// Finished training episodes so far.
     pub episodes: usize,
@@ -23,11 +23,11 @@ pub struct LogRow {
     pub eval_return: f64,
     /// Its reach rate.
     pub eval_reach: f64,
-    /// Critic loss (mean since the last row).
+    /// Critic loss (mean since the last row; PPO: the value network's).
     pub critic_loss: f64,
-    /// Batch-mean Q.
+    /// Batch-mean Q (PPO: NaN, it has no Q).
     pub mean_q: f64,
-    /// Policy loss.
+    /// Policy loss (PPO: the clipped surrogate's).
     pub actor_loss: f64,
     /// Lyapunov risk.
     pub lyap_risk: f64,
