@@ -162,9 +162,10 @@ pub struct TrainConfig {
     pub log_every: usize,
     /// Environment steps between two checkpoints (0: only at the end).
     pub checkpoint_every: usize,
-    /// PPO's settings (absent in configs older than PPO: the defaults). PPO also reads
-    /// `num_envs`, `hidden`, `gamma`, `start_steps` (warm-up of the input scaling only) and the
-    /// environment's settings, and none of the replay, critic or Lyapunov fields.
+    /// PPO's settings (absent in configs older than PPO: the defaults). Besides these and the
+    /// run's own fields (robot, steps, seed, logging), PPO reads `num_envs`, `hidden`, `gamma`,
+    /// `start_steps` (the warm-up of the input scaling only) and the environment's settings;
+    /// none of the replay, critic or Lyapunov fields.
     #[serde(default)]
     pub ppo: PpoConfig,
 }

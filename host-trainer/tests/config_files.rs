@@ -4,8 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use host_trainer::artifact::Artifact;
-use host_trainer::config::TrainConfig;
+use host_trainer::config::{Algo, TrainConfig};
+use host_trainer::learner::Learner;
 use host_trainer::ppo::PpoConfig;
+use host_trainer::train::Trainer;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -50,4 +52,23 @@ fn shipped_provenance_configs_load() {
         seen += 1;
     }
     assert!(seen >= 1, "no model in {}", dir.display());
+}
+
+#[test]
+fn a_ppo_table_overrides_its_defaults_and_picks_the_learner() {
+    let dir = std::env::temp_dir().join(format!("ht-ppo-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ppo.toml");
+    std::fs::write(&path, "robot = \"sweeping\"\nalgo = \"ppo\"\n[ppo]\nepochs = 4\n").unwrap();
+    let c = TrainConfig::from_toml_file(&path).unwrap();
+    assert_eq!(c.algo, Algo::Ppo);
+    assert_eq!(c.ppo, PpoConfig { epochs: 4, ..PpoConfig::default() });
+    assert!(matches!(Learner::new(c.clone()).unwrap(), Learner::Ppo(_)));
+    let err = Trainer::new(c).unwrap_err();
+    assert!(err.to_string().contains("ppo"), "{err}");
+
+    std::fs::write(&path, "robot = \"sweeping\"\nalgo = \"ppo\"\n[ppo]\nepoch = 4\n").unwrap();
+    assert!(TrainConfig::from_toml_file(&path).is_err(), "a misspelt PPO field is an error");
+    std::fs::write(&path, "robot = \"sweeping\"\nalgo = \"ppo\"\n[ppo]\nclip = 1.5\n").unwrap();
+    assert!(TrainConfig::from_toml_file(&path).is_err(), "clip out of range");
 }
