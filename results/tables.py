@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Tables I and II of the paper from the per-episode CSVs of this folder.
 
-    python3 results/tables.py            # writes results/table1.{md,csv} and results/table2.md
+    python3 results/tables.py            # writes results/table1.{md,csv}, table2.md, table3.md
 
 Reads, for each robot and level L, the closed-loop CSVs that `results/tables.sh` writes:
   H-Lyapunov  results/{sweeping-analytic,point-shipped,car-shipped}-lL.csv (sim-harness eval)
@@ -42,6 +42,43 @@ PAPER_STEPS = {
     (3, "point"): [None, None, 1498.4, None, 1948.7],
     (3, "car"): [1212.5, None, 1678.0, None, 1573.8],
 }
+
+
+# The paper's Table III: co-learn and post-learn satisfaction, per cent.
+PAPER_T3 = {"sweeping": (99.67, 99.42), "point": (98.97, 96.77), "car": (97.06, 94.54)}
+# The rows of results/table3.csv that are the paper's comparison: the robot's training config
+# (for point, the settling one that ships), co-learned, and V post-learned on plain TD3.
+T3_ROWS = {"sweeping": ("colearn seed", "plain TD3 seed"),
+           "point": ("colearn settling seed", "plain TD3 settling seed"),
+           "car": ("colearn seed", "plain TD3 seed")}
+
+
+def table3():
+    with open(os.path.join(HERE, "table3.csv")) as f:
+        rows = list(csv.DictReader(f))
+    lines = ["# Table III: Lyapunov satisfaction, co-learn against post-learn", "",
+             "The fraction of 100 000 transitions of the trained controller with V(s) > 0,",
+             "V(s') > 0 and V(s') - V(s) < 0, per seed, then the mean; the paper's in brackets.",
+             "Post-learn fits V to a plain TD3 controller trained on the same config. Every row,",
+             "with its command, is in `results/table3.csv`; `results/training.md` tells the runs.",
+             "", "| robot | co-learn, per seed | co-learn mean | post-learn, per seed | post-learn mean | max abs V(s_o) |",
+             "|---|---|---|---|---|---|"]
+    for robot in ROBOTS:
+        picks = []
+        for phase, prefix in zip(("colearn", "postlearn"), T3_ROWS[robot]):
+            got = [r for r in rows if r["robot"] == robot and r["phase"] == phase
+                   and r["controller"].startswith(prefix)]
+            picks.append(sorted(got, key=lambda r: int(r["seed"])))
+        cells = []
+        for got, paper in zip(picks, PAPER_T3[robot]):
+            sat = [100 * float(r["satisfied"]) for r in got]
+            per_seed = " / ".join(f"{x:.3f}" for x in sat) or "not run"
+            mean = f"**{statistics.fmean(sat):.3f} %** ({paper} %)" if sat else f"not run ({paper} %)"
+            cells += [per_seed, mean]
+        sink = max((float(r["abs_v_sink"]) for got in picks for r in got), default=float("nan"))
+        lines.append(f"| {robot} | " + " | ".join(cells) + f" | {sink:.2g} |")
+    with open(os.path.join(HERE, "table3.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
 
 
 def csv_path(method, robot, level, noise):
@@ -128,6 +165,7 @@ def main():
         w.writerow(["level", "robot", "run", "method", "episodes", "safety_violation",
                     "reach_rate", "steps_mean", "steps_std", "plan_failures"])
         w.writerows(rows)
+    table3()
 
 
 if __name__ == "__main__":
