@@ -2,7 +2,9 @@
 # Every closed-loop run behind Tables I and II, clean and with sensor noise, then the tables
 # (results/tables.py). 100 seeded episodes per cell, seeds 0-99, the same maps for every method.
 #
-#   bash results/tables.sh [ROBOT ...]     default: sweeping point car
+#   bash results/tables.sh [ROBOT ...] | tee results/tables-run.txt     default: sweeping point car
+#
+# Every run prints its summary row with its wall time; the machine comes first.
 #
 # H-Lyapunov is the shipped int8 model through monitor-core (sim-harness eval); E2E and H-E2E
 # are the committed E2E controllers (models/e2e/<robot>, results/e2e.md) through
@@ -15,6 +17,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p sim-harness -p host-trainer
 bin="${CARGO_TARGET_DIR:-target}/release"
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
 robots=("$@")
 [[ ${#robots[@]} -gt 0 ]] || robots=(sweeping point car)
 
