@@ -24,7 +24,7 @@
 //! sums in [`crate::kernel`] never wrap.
 
 use crate::error::ModelError;
-use crate::kernel::{dot_i8, matvec_i8, matvec2_i8, pair_mac};
+use crate::kernel::{DenseRelu, dense2_relu_i8, dot_i8, matvec_i8, matvec2_i8, pair_mac};
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
 
@@ -245,6 +245,9 @@ impl<'a> QMlp<'a> {
         }
         first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
         for (index, layer) in rest.iter().enumerate() {
+            if layer.fused_pair(index, [&mut *s0, &mut *s1]) {
+                continue;
+            }
             let ((src0, dst0, acc0), (src1, dst1, acc1)) =
                 (s0.layer(index, layer), s1.layer(index, layer));
             let n = usize::from(layer.inputs);
@@ -263,6 +266,14 @@ impl<const W: usize> Scratch<W> {
         for (a, (&sum, &w)) in self.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
             *a = pair_mac(sum, w, g);
         }
+    }
+
+    /// Hidden layer `index + 1`'s input and output activations, as
+    /// [`Scratch::layer`] alternates them.
+    #[inline]
+    fn activations(&mut self, index: usize) -> (&[i8], &mut [i8]) {
+        let Self { front, back, .. } = self;
+        if index.is_multiple_of(2) { (front, back) } else { (back, front) }
     }
 
     /// Hidden layer `index + 1`'s input activations, output activations and
@@ -328,6 +339,30 @@ impl QLayer<'_> {
                 self.emit(acc1, hidden1, out1);
             }
         }
+    }
+
+    /// Hidden layer `index + 1` of two evaluations by the fused kernel
+    /// ([`crate::kernel::dense2_relu_i8`]), if this build has one for its
+    /// shape: then `true`, and no accumulator is written.
+    #[inline]
+    fn fused_pair<const W: usize>(&self, index: usize, scratch: [&mut Scratch<W>; 2]) -> bool {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return false };
+        let m = usize::from(self.outputs);
+        if (multiplier.len(), shift.len(), self.bias.len()) != (m, m, m) {
+            return false;
+        }
+        let layer = DenseRelu {
+            weights: self.weights.bytes(),
+            columns: usize::from(self.inputs),
+            bias: self.bias.bytes(),
+            multiplier: multiplier.bytes(),
+            shift: shift.bytes(),
+        };
+        let [s0, s1] = scratch;
+        let ((src0, dst0), (src1, dst1)) = (s0.activations(index), s1.activations(index));
+        let n = usize::from(self.inputs);
+        let x = [src0.get(..n).unwrap_or(src0), src1.get(..n).unwrap_or(src1)];
+        dense2_relu_i8(layer, x, [dst0, dst1])
     }
 
     /// `s_in · s_w[o]`: the real value of one accumulator step of output `o`.

@@ -49,10 +49,7 @@ pub const FAST_SHIFT: u8 = 33;
 #[inline]
 pub fn relu_requantize(acc: i32, m: i32, shift: u8) -> i8 {
     if (FAST_SHIFT..=62).contains(&shift) {
-        // `|acc·m| < 2^62`, so `h` fits in i32 with room for the `+ 1`.
-        let high = ((i64::from(acc) * i64::from(m)) >> 32) as i32;
-        let rounded = ((high >> u32::from(shift - FAST_SHIFT)) + 1) >> 1;
-        return rounded.clamp(0, 127) as i8;
+        return relu_requantize_high(acc, m, shift - FAST_SHIFT);
     }
     if !(1..=62).contains(&shift) {
         return 0;
@@ -61,6 +58,39 @@ pub fn relu_requantize(acc: i32, m: i32, shift: u8) -> i8 {
     let rounded = (product + (1i64 << (shift - 1))) >> shift;
     // The clamp makes the narrowing exact.
     rounded.min(127) as i8
+}
+
+/// The 32-bit path of [`relu_requantize`] for `shift = FAST_SHIFT + k`:
+/// equal to `relu_requantize(acc, m, FAST_SHIFT + k)` for every `acc`, `m`
+/// and `k` in `0..=29`, the caller's to guarantee (a larger `k` is no panic
+/// and yields a value of no meaning).
+#[inline]
+pub(crate) fn relu_requantize_high(acc: i32, m: i32, k: u8) -> i8 {
+    // `|acc·m| < 2^62`, so `h` fits in i32 with room for the `+ 1`.
+    let high = ((i64::from(acc) * i64::from(m)) >> 32) as i32;
+    let rounded = (high.wrapping_shr(u32::from(k)) + 1) >> 1;
+    rounded.clamp(0, 127) as i8
+}
+
+/// Whether every shift of `shifts` is on the 32-bit path of
+/// [`relu_requantize`] (`FAST_SHIFT..=62`), tested four bytes at a time.
+///
+/// A word passes when no byte is 0 and every byte less one lies in `32..64`
+/// (so the byte is in `33..=64`), and every byte plus one is below 64 (so
+/// the byte is at most 62). A byte 0 borrows from the next one, but is
+/// itself `0xFF` after the subtraction and fails; with no byte 0 neither
+/// sum carries across bytes. Only the fused kernel of
+/// [`crate::kernel::dense2_relu_i8`] needs it.
+#[cfg(any(test, all(feature = "arm-dsp", target_arch = "arm")))]
+pub(crate) fn all_high_word(shifts: &[u8]) -> bool {
+    let (words, tail) = shifts.as_chunks::<4>();
+    let word_ok = |w: &[u8; 4]| {
+        let w = u32::from_le_bytes(*w);
+        let less_one = w.wrapping_sub(0x0101_0101) & 0xE0E0_E0E0;
+        let plus_one = w.wrapping_add(0x0101_0101) & 0xC0C0_C0C0;
+        less_one == 0x2020_2020 && plus_one == 0
+    };
+    words.iter().all(word_ok) && tail.iter().all(|s| (FAST_SHIFT..=62).contains(s))
 }
 
 /// The fixed-point pair `(m, shift)` of a positive real multiplier.
@@ -153,6 +183,26 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn all_high_word_equals_the_range_test_of_each_byte() {
+        let interesting = [0u8, 1, 31, 32, 33, 34, 61, 62, 63, 64, 65, 127, 128, 255];
+        for &a in &interesting {
+            for &b in &interesting {
+                for tail in 0..3 {
+                    let shifts: Vec<u8> =
+                        [a, 40, b, 33, 62, a, b].iter().copied().take(4 + tail).collect();
+                    let expected = shifts.iter().all(|s| (FAST_SHIFT..=62).contains(s));
+                    assert_eq!(all_high_word(&shifts), expected, "{shifts:?}");
+                }
+            }
+        }
+        let every: Vec<u8> = (0..=255).collect();
+        for w in every.windows(4) {
+            let expected = w.iter().all(|s| (FAST_SHIFT..=62).contains(s));
+            assert_eq!(all_high_word(w), expected, "{w:?}");
         }
     }
 

@@ -301,3 +301,41 @@ proptest! {
         prop_assert_eq!(relu_requantize(acc, m, shift), expected);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Two candidates evaluated in one pass over the weights
+    /// (`eval_pair_with_partial`, `kernel::matvec2_i8`) equal the two
+    /// evaluations one after the other, bit for bit, on random shapes.
+    #[test]
+    fn paired_evaluation_equals_two_sequential_ones(
+        seed in any::<u64>(),
+        intrinsic in 1usize..20,
+        hidden in prop::collection::vec(1usize..=70, 1..=3),
+        outputs in 1usize..=3,
+        goals in prop::array::uniform2(prop::array::uniform2(any::<i8>())),
+    ) {
+        use rand::SeedableRng;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let mut widths = vec![2 + intrinsic];
+        widths.extend(&hidden);
+        widths.push(outputs);
+        let owned = support::random_net(&widths, &mut rng);
+        let net = owned.view();
+        prop_assert!(net.validate().is_ok());
+        let x: Vec<i8> = (0..intrinsic).map(|_| rand::Rng::random(&mut rng)).collect();
+        let mut partial = monitor_core::Partial::<70>::default();
+        net.first_layer_partial(&x, &mut partial);
+        let mut expected = [[0.0f32; 3]; 2];
+        for (goal, out) in goals.iter().zip(&mut expected) {
+            let mut scratch = monitor_core::Scratch::<70>::default();
+            net.eval_with_partial(&partial, *goal, &mut scratch, &mut out[..outputs]);
+        }
+        let mut scratch: [monitor_core::Scratch<70>; 2] = Default::default();
+        let mut got = [[0.0f32; 3]; 2];
+        let [g0, g1] = &mut got;
+        net.eval_pair_with_partial(&partial, goals, &mut scratch, [&mut g0[..outputs], &mut g1[..outputs]]);
+        prop_assert_eq!(got.map(|o| o.map(f32::to_bits)), expected.map(|o| o.map(f32::to_bits)));
+    }
+}

@@ -70,6 +70,47 @@ fn check(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&[i32]; 2]) -> bool {
     single == expected[0] && got == expected
 }
 
+/// The fused hidden layer of two inputs (`kernel::dense2_relu_i8`, 64
+/// columns, `rows` rows, at an unaligned offset in `w` when it is one)
+/// against the portable kernel and `relu_requantize`, with random biases,
+/// multipliers and shifts on the 32-bit path: `true` if equal.
+fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
+    const N: usize = 64;
+    let (mut bias, mut mult, mut shift) = ([0u8; 4 * MAX_ROWS], [0u8; 4 * MAX_ROWS], [0u8; MAX_ROWS]);
+    let mut x = [[0i8; N]; 2];
+    x.iter_mut().for_each(|x| rng.fill_i8(x));
+    for o in 0..rows {
+        let b = (rng.next() as i32) >> 12;
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        bias[4 * o..4 * o + 4].copy_from_slice(&b.to_le_bytes());
+        mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift[o] = 33 + (rng.next() % 30) as u8;
+    }
+    let layer = kernel::DenseRelu {
+        weights: &w[..rows * N],
+        columns: N,
+        bias: &bias[..4 * rows],
+        multiplier: &mult[..4 * rows],
+        shift: &shift[..rows],
+    };
+    let mut got = [[0i8; MAX_ROWS]; 2];
+    let [g0, g1] = &mut got;
+    if !kernel::dense2_relu_i8(layer, [&x[0], &x[1]], [&mut g0[..rows], &mut g1[..rows]]) {
+        return false;
+    }
+    (0..2).all(|k| {
+        let mut acc = [0i32; MAX_ROWS];
+        for o in 0..rows {
+            acc[o] = i32::from_le_bytes(bias[4 * o..4 * o + 4].try_into().unwrap_or_default());
+        }
+        portable::matvec_i8(layer.weights, N, &x[k], &mut acc[..rows]);
+        (0..rows).all(|o| {
+            let m = i32::from_le_bytes(mult[4 * o..4 * o + 4].try_into().unwrap_or_default());
+            got[k][o] == monitor_core::requant::relu_requantize(acc[o], m, shift[o])
+        })
+    })
+}
+
 #[entry]
 fn main() -> ! {
     assert!(kernel::BACKEND == kernel::Backend::ArmDsp, "built without the arm-dsp kernel");
@@ -115,6 +156,15 @@ fn main() -> ! {
         if !check(&w[1..1 + n * m], n, x, [&acc[0][..m], &acc[1][..m]]) {
             bad += 1;
             hprintln!("mismatch n={} m={}", n, m);
+        }
+    }
+    for rows in 3..=MAX_ROWS {
+        for offset in 0..4 {
+            cases += 1;
+            if !check_fused(&mut rng, &w[offset..], rows) {
+                bad += 1;
+                hprintln!("fused mismatch rows={} offset={}", rows, offset);
+            }
         }
     }
     hprintln!("kernel check: {} cases, {} mismatches", cases, bad);

@@ -21,6 +21,11 @@
 //!   once for both inputs and each `ldm` shared by both rows; 62
 //!   instructions for 64 multiply-accumulates. [`rows_x2`] does an odd last
 //!   row.
+//! - [`row_triples_relu`], the fused hidden layer of two inputs
+//!   ([`super::dense2_relu_i8`]) 64 columns wide: three rows per pass, each
+//!   `ldm` of the inputs' pairs shared by three rows; 23 instructions for 24
+//!   multiply-accumulates, the sums started from the biases and requantized
+//!   in registers.
 //!
 //! The host cannot run this code: the bit-exact replay of the firmware on
 //! QEMU's Cortex-M4 (`tests/firmware_bit_exact.rs`, whose firmware enables
@@ -286,6 +291,9 @@ const _: () = {
 ///
 /// The registers are fixed because `ldm` loads its list in ascending
 /// register order: `r2`, `r3` must receive the pairs `(x0, x2)`, `(x1, x3)`.
+/// `r6` and `r7` are not used: Rust does not hand them to `asm!` (LLVM's
+/// base and frame pointers on Thumb), and the loop fits in the other
+/// registers, so it saves nothing on the stack.
 #[inline(always)]
 fn row_pairs(weights: &[u8], n: usize, start: usize, pairs: &[[u32; PASS_WORDS]], acc: &mut [i32]) {
     let passes = pairs.len();
@@ -399,7 +407,7 @@ const _: () = {
 ///
 /// The registers are fixed because `ldm` loads its list in ascending
 /// register order: `r2`, `r3` receive the first input's pairs of a group and
-/// `r4`, `r5` the second's.
+/// `r4`, `r5` the second's. `r6` and `r7` are not used, as in [`row_pairs`].
 #[inline(always)]
 fn rows_x2(
     weights: &[u8],
@@ -590,6 +598,262 @@ fn row_pairs_x2(
             inout("r8") first.as_ptr() => _,
             out("r9") _,
             inout("r10") second.as_ptr() => _,
+            in("r11") &raw mut state,
+            out("r12") _,
+            out("lr") _,
+        );
+    }
+}
+
+/// Columns of the layer that [`dense2_relu`] runs fully unrolled: the
+/// hidden width of the shipped models.
+const FUSED_COLUMNS: usize = 64;
+
+/// What the loop of [`row_triples_relu`] keeps in memory: it needs every
+/// register for the sums of three rows and two inputs.
+#[repr(C)]
+struct TripleLoop {
+    /// The little-endian `i32` biases of the next row triple.
+    bias: *const u8,
+    /// The little-endian `i32` multipliers of the next row triple.
+    multiplier: *const u8,
+    /// The shifts of the next row triple.
+    shift: *const u8,
+    /// Where the next triple's activations go, one pointer per input.
+    out: [*mut i8; 2],
+    /// Row triples still to do.
+    left: usize,
+}
+
+// The asm addresses the fields by these offsets (`[lr, #k]`).
+const _: () = {
+    use core::mem::offset_of;
+    assert!(offset_of!(TripleLoop, bias) == 0 && offset_of!(TripleLoop, multiplier) == 4);
+    assert!(offset_of!(TripleLoop, shift) == 8 && offset_of!(TripleLoop, out) == 12);
+    assert!(offset_of!(TripleLoop, left) == 20);
+};
+
+/// [`super::dense2_relu_i8`] on its fast shape: [`FUSED_COLUMNS`] columns,
+/// every shift on the 32-bit path of
+/// [`relu_requantize`](crate::requant::relu_requantize). Returns `false`,
+/// having written nothing, on any other shape.
+///
+/// The row triples run in one `asm!` loop ([`row_triples_relu`]), which
+/// starts the sums from the biases and requantizes them in registers; the
+/// last `rows mod 3` rows run as a triple of the last three rows. Fewer
+/// than three rows are not its shape.
+#[inline(never)]
+pub(super) fn dense2_relu<'a>(
+    layer: super::DenseRelu<'_>,
+    x: [&'a [i8]; 2],
+    out: [&mut [i8]; 2],
+) -> bool {
+    let super::DenseRelu { weights, columns, bias, multiplier, shift } = layer;
+    let rows = shift.len();
+    let [out0, out1] = out;
+    let shapes = rows >= 3
+        && columns == FUSED_COLUMNS
+        && weights.len() == rows * FUSED_COLUMNS
+        && bias.len() == 4 * rows
+        && multiplier.len() == 4 * rows
+        && out0.len() >= rows
+        && out1.len() >= rows
+        && crate::requant::all_high_word(shift);
+    let passes = |x: &'a [i8]| x.get(..FUSED_COLUMNS).map(|x| x.as_chunks::<PASS>().0);
+    let (Some(p0), Some(p1)) = (passes(x[0]), passes(x[1])) else { return false };
+    if !shapes {
+        return false;
+    }
+    let widened: [[u32; 2 * PASS_WORDS]; FUSED_COLUMNS / PASS] =
+        core::array::from_fn(|p| match (p0.get(p), p1.get(p)) {
+            (Some(a), Some(b)) => interleave(widen(a), widen(b)),
+            _ => [0; 2 * PASS_WORDS],
+        });
+    let triples = rows / 3;
+    row_triples_relu(
+        weights,
+        (bias, multiplier, shift),
+        &widened,
+        [&mut *out0, &mut *out1],
+        triples,
+    );
+    // The last `rows mod 3` rows as the last triple: the rows it repeats
+    // get the same bits again.
+    let last = rows - 3;
+    if !rows.is_multiple_of(3) {
+        let (Some(w), Some(b), Some(m), Some(s), Some(o0), Some(o1)) = (
+            weights.get(last * FUSED_COLUMNS..),
+            bias.get(4 * last..),
+            multiplier.get(4 * last..),
+            shift.get(last..),
+            out0.get_mut(last..),
+            out1.get_mut(last..),
+        ) else {
+            return true;
+        };
+        row_triples_relu(w, (b, m, s), &widened, [o0, o1], 1);
+    }
+    true
+}
+
+/// `out[k][o] = relu_requantize_high(bias[o] + Σ_c w[o·64 + c] · x_k[c], m[o],
+/// shift[o] − 33)` for both inputs `k` and the rows `o < 3·triples`, in one
+/// `asm!` loop over row triples, fully unrolled over the [`FUSED_COLUMNS`]
+/// columns: per group of four columns, 23 instructions for 24
+/// multiply-accumulates, each `ldm` of the inputs' pairs shared by three
+/// rows and each weight word split once for both inputs. The sums start from
+/// the biases and are requantized in registers (`smmul`, `asr`, `usat`, as
+/// [`relu_requantize_high`](crate::requant::relu_requantize_high) compiles),
+/// so no accumulator touches memory.
+///
+/// The loop needs 14 registers; `r6` and `r7` (LLVM's base and frame
+/// pointers, which Rust does not hand to `asm!`) are saved on the stack with
+/// `r11` and restored before the block ends, as in [`row_pairs_x2`].
+#[inline(always)]
+fn row_triples_relu(
+    weights: &[u8],
+    (bias, multiplier, shift): (&[u8], &[u8], &[u8]),
+    pairs: &[[u32; 2 * PASS_WORDS]; FUSED_COLUMNS / PASS],
+    out: [&mut [i8]; 2],
+    triples: usize,
+) {
+    let [out0, out1] = out;
+    let rows = 3 * triples;
+    let fits = weights.len() >= rows * FUSED_COLUMNS
+        && bias.len() >= 4 * rows
+        && multiplier.len() >= 4 * rows
+        && shift.len() >= rows
+        && out0.len() >= rows
+        && out1.len() >= rows;
+    if triples == 0 || !fits {
+        return;
+    }
+    let mut state = TripleLoop {
+        bias: bias.as_ptr(),
+        multiplier: multiplier.as_ptr(),
+        shift: shift.as_ptr(),
+        out: [out0.as_mut_ptr(), out1.as_mut_ptr()],
+        left: triples,
+    };
+    // SAFETY: row triple `t < triples` reads bytes `192·t .. 192·t + 192` of
+    // `weights` (`r8`, rows `3t`, `3t + 1`, `3t + 2` at offsets 0, 64 and 128,
+    // the first row's pointer advancing by 4 per group and then by 128 to the
+    // next triple), bytes `12·t .. 12·t + 12` of `bias` and `multiplier`,
+    // bytes `3·t .. 3·t + 3` of `shift`, and writes bytes `3·t .. 3·t + 3` of
+    // both outputs: all in bounds, since `3·triples` rows fit in every slice
+    // (checked above). Each triple reads the 64 words of `pairs` at `r9`,
+    // which it steps back to the start after the triple. `triples ≥ 1`
+    // (checked), so the count does not wrap at its `subs`. It reads and writes
+    // `state`, whose address it keeps in the stack slot of `r11`. The 16
+    // bytes it pushes are popped before the end, which restores `r6`, `r7`
+    // and `r11` (`lr`'s slot only keeps the stack 8-byte aligned). `ldm`
+    // needs a word-aligned address, which `pairs` (`u32`) has; the `ldr` of
+    // weights, biases and multipliers may be unaligned, which ARMv7-M permits
+    // for single loads (the firmware leaves `CCR.UNALIGN_TRP` clear). Every
+    // shift is in `33..=62` (the caller's `all_high_word`), so each `asr` is
+    // by `0..=29`. The flags (`subs`) and the Q flag (`smlad`) are clobbered.
+    unsafe {
+        asm!(
+            "push   {{r6, r7, r11, lr}}",
+            "1:",
+            "ldr    lr, [sp, #8]",
+            "ldr    r12, [lr]",
+            "ldr    r0, [r12], #4",
+            "ldr    r1, [r12], #4",
+            "ldr    r10, [r12], #4",
+            "str    r12, [lr]",
+            "mov    r6, r0",
+            "mov    r7, r1",
+            "mov    r11, r10",
+            ".rept  16",
+            "ldm    r9!, {{r2, r3, r4, r5}}",
+            "ldr    r12, [r8, #64]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r1, lr, r2, r1",
+            "smlad  r1, r12, r3, r1",
+            "smlad  r7, lr, r4, r7",
+            "smlad  r7, r12, r5, r7",
+            "ldr    r12, [r8, #128]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r10, lr, r2, r10",
+            "smlad  r10, r12, r3, r10",
+            "smlad  r11, lr, r4, r11",
+            "smlad  r11, r12, r5, r11",
+            "ldr    r12, [r8], #4",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r0, lr, r2, r0",
+            "smlad  r0, r12, r3, r0",
+            "smlad  r6, lr, r4, r6",
+            "smlad  r6, r12, r5, r6",
+            ".endr",
+            "sub    r9, r9, #256",
+            "add    r8, r8, #128",
+            "ldr    lr, [sp, #8]",
+            "ldr    r2, [lr, #4]",
+            "ldr    r3, [lr, #8]",
+            // Row 0 (r0, r6), row 1 (r1, r7), row 2 (r10, r11): the high
+            // word of sum·m, shifted by shift − 33, plus one, halved and
+            // saturated to 0..=127.
+            "ldr    r4, [r2], #4",
+            "ldrb   r5, [r3], #1",
+            "sub    r5, r5, #33",
+            "smmul  r12, r0, r4",
+            "asr    r12, r12, r5",
+            "add    r12, r12, #1",
+            "usat   r0, #7, r12, asr #1",
+            "smmul  r12, r6, r4",
+            "asr    r12, r12, r5",
+            "add    r12, r12, #1",
+            "usat   r6, #7, r12, asr #1",
+            "ldr    r4, [r2], #4",
+            "ldrb   r5, [r3], #1",
+            "sub    r5, r5, #33",
+            "smmul  r12, r1, r4",
+            "asr    r12, r12, r5",
+            "add    r12, r12, #1",
+            "usat   r1, #7, r12, asr #1",
+            "smmul  r12, r7, r4",
+            "asr    r12, r12, r5",
+            "add    r12, r12, #1",
+            "usat   r7, #7, r12, asr #1",
+            "ldr    r4, [r2], #4",
+            "ldrb   r5, [r3], #1",
+            "sub    r5, r5, #33",
+            "smmul  r12, r10, r4",
+            "asr    r12, r12, r5",
+            "add    r12, r12, #1",
+            "usat   r10, #7, r12, asr #1",
+            "smmul  r12, r11, r4",
+            "asr    r12, r12, r5",
+            "add    r12, r12, #1",
+            "usat   r11, #7, r12, asr #1",
+            "str    r2, [lr, #4]",
+            "str    r3, [lr, #8]",
+            "ldrd   r2, r3, [lr, #12]",
+            "strb   r0, [r2], #1",
+            "strb   r1, [r2], #1",
+            "strb   r10, [r2], #1",
+            "strb   r6, [r3], #1",
+            "strb   r7, [r3], #1",
+            "strb   r11, [r3], #1",
+            "strd   r2, r3, [lr, #12]",
+            "ldr    r2, [lr, #20]",
+            "subs   r2, r2, #1",
+            "str    r2, [lr, #20]",
+            "bne    1b",
+            "pop    {{r6, r7, r11, lr}}",
+            out("r0") _,
+            out("r1") _,
+            out("r2") _,
+            out("r3") _,
+            out("r4") _,
+            out("r5") _,
+            inout("r8") weights.as_ptr() => _,
+            inout("r9") pairs.as_flattened().as_ptr() => _,
+            out("r10") _,
             in("r11") &raw mut state,
             out("r12") _,
             out("lr") _,

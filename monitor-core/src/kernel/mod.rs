@@ -149,3 +149,53 @@ pub fn pair_mac(acc: i32, weights: u32, goal: u32) -> i32 {
     #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
     portable::pair_mac(acc, weights, goal)
 }
+
+/// A hidden layer as [`dense2_relu_i8`] reads it: little-endian bytes, as
+/// the model stores them.
+#[derive(Debug, Clone, Copy)]
+pub struct DenseRelu<'a> {
+    /// Row-major `rows × columns` int8 weights.
+    pub weights: &'a [u8],
+    /// The row width `n`.
+    pub columns: usize,
+    /// `rows` little-endian `i32` biases.
+    pub bias: &'a [u8],
+    /// `rows` little-endian `i32` fixed-point multipliers.
+    pub multiplier: &'a [u8],
+    /// `rows` right shifts; the row count is their count.
+    pub shift: &'a [u8],
+}
+
+/// A whole hidden layer for two inputs at once, if this build has a fused
+/// kernel for its shape: `out[k][o] = relu_requantize(bias[o] + Σ_i
+/// w[o·columns + i] · x[k][i], multiplier[o], shift[o])` for both inputs `k` and
+/// every row `o`, bit for bit, and `true`. Otherwise it writes nothing and
+/// returns `false`, and the caller takes [`matvec2_i8`] and the
+/// requantization apart.
+///
+/// With [`Backend::ArmDsp`] the fused kernel serves layers 64 columns wide
+/// whose shifts are all on the 32-bit path of
+/// [`relu_requantize`](crate::requant::relu_requantize) (`33..=62`), as the
+/// shipped models' hidden layers are: the sums start from the biases and
+/// leave the registers only as activations, with three rows per pass over
+/// the inputs. Every other build returns `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::{DenseRelu, dense2_relu_i8};
+/// let (weights, bias, multiplier) = ([1; 192], [0; 12], [0, 0, 0, 64].repeat(3));
+/// let layer = DenseRelu { weights: &weights, columns: 64, bias: &bias, multiplier: &multiplier, shift: &[40; 3] };
+/// let (mut a, mut b) = ([0i8; 3], [0i8; 3]);
+/// let fused = dense2_relu_i8(layer, [&[1; 64], &[2; 64]], [&mut a, &mut b]);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn dense2_relu_i8(layer: DenseRelu<'_>, x: [&[i8]; 2], out: [&mut [i8]; 2]) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::dense2_relu(layer, x, out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (layer, x, out);
+        false
+    }
+}
