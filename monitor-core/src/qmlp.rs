@@ -24,7 +24,9 @@
 //! sums in [`crate::kernel`] never wrap.
 
 use crate::error::ModelError;
-use crate::kernel::{DenseRelu, dense2_relu_i8, dot_i8, matvec_i8, matvec2_i8, pair_mac};
+use crate::kernel::{
+    DenseRelu, dense2_relu_i8, dot_i8, first_pair_relu, matvec_i8, matvec2_i8, pair_mac,
+};
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
 
@@ -114,22 +116,28 @@ impl<const W: usize> Default for Scratch<W> {
 /// stored contiguously, `w[o][0]` and `w[o][1]` as the `i16` halves of one
 /// word, so that each candidate's layer-0 update is one multiply-add of a
 /// pair per output ([`crate::kernel::pair_mac`], one `smlad` on Cortex-M).
+/// Each output's two words sit side by side (`[sum, goal weights]`), so
+/// that one `ldrd` loads both.
 #[derive(Debug, Clone)]
 pub struct Partial<const W: usize> {
-    sums: [i32; W],
-    goal_weights: [u32; W],
+    channels: [[u32; 2]; W],
 }
 
 impl<const W: usize> Default for Partial<W> {
     fn default() -> Self {
-        Self { sums: [0; W], goal_weights: [0; W] }
+        Self { channels: [[0; 2]; W] }
     }
 }
 
 impl<const W: usize> Partial<W> {
     /// The shared accumulator part of output `o`, or `None` past the width.
     pub fn sum(&self, o: usize) -> Option<i32> {
-        self.sums.get(o).copied()
+        self.channels.get(o).map(|&[sum, _]| sum as i32)
+    }
+
+    /// Each output's shared sum and packed goal weights.
+    fn shared(&self) -> impl Iterator<Item = (i32, u32)> + '_ {
+        self.channels.iter().map(|&[sum, w]| (sum as i32, w))
     }
 }
 
@@ -193,11 +201,10 @@ impl<'a> QMlp<'a> {
         let Some(layer) = self.layers.first() else { return };
         let n = usize::from(layer.inputs);
         let rows = layer.weights.bytes().chunks_exact(n.max(1)).zip(layer.bias.iter());
-        let slots = partial.sums.iter_mut().zip(partial.goal_weights.iter_mut());
-        for ((sum, goal_weights), (row, bias)) in slots.zip(rows) {
-            *sum = bias.wrapping_add(dot_i8(row.get(GOAL_DIMS..).unwrap_or(&[]), intrinsic));
+        for (slot, (row, bias)) in partial.channels.iter_mut().zip(rows) {
+            let sum = bias.wrapping_add(dot_i8(row.get(GOAL_DIMS..).unwrap_or(&[]), intrinsic));
             let w = |i: usize| row.get(i).map_or(0, |&b| b as i8);
-            *goal_weights = pack_pair(w(0), w(1));
+            *slot = [sum as u32, pack_pair(w(0), w(1))];
         }
     }
 
@@ -237,13 +244,15 @@ impl<'a> QMlp<'a> {
         let Some((first, rest)) = self.layers.split_first() else { return };
         let ([s0, s1], [out0, out1]) = (scratch, out);
         let [g0, g1] = goals.map(|g| pack_pair(g[0], g[1]));
-        let shared = partial.sums.iter().zip(&partial.goal_weights);
-        let accs = s0.acc.iter_mut().zip(s1.acc.iter_mut());
-        for ((a0, a1), (&sum, &w)) in accs.zip(shared).take(usize::from(first.outputs)) {
-            *a0 = pair_mac(sum, w, g0);
-            *a1 = pair_mac(sum, w, g1);
+        if !first.first_fused_pair(partial, [g0, g1], [&mut s0.front, &mut s1.front]) {
+            let accs = s0.acc.iter_mut().zip(s1.acc.iter_mut());
+            for ((a0, a1), (sum, w)) in accs.zip(partial.shared()).take(usize::from(first.outputs))
+            {
+                *a0 = pair_mac(sum, w, g0);
+                *a1 = pair_mac(sum, w, g1);
+            }
+            first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
         }
-        first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
         for (index, layer) in rest.iter().enumerate() {
             if layer.fused_pair(index, [&mut *s0, &mut *s1]) {
                 continue;
@@ -262,8 +271,8 @@ impl<const W: usize> Scratch<W> {
     #[inline]
     fn first_sums(&mut self, first: &QLayer<'_>, partial: &Partial<W>, goal: [i8; GOAL_DIMS]) {
         let g = pack_pair(goal[0], goal[1]);
-        let shared = partial.sums.iter().zip(&partial.goal_weights);
-        for (a, (&sum, &w)) in self.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
+        let shared = partial.shared();
+        for (a, (sum, w)) in self.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
             *a = pair_mac(sum, w, g);
         }
     }
@@ -339,6 +348,28 @@ impl QLayer<'_> {
                 self.emit(acc1, hidden1, out1);
             }
         }
+    }
+
+    /// Layer 0 of two evaluations with packed goal inputs `goals`, from the
+    /// shared `partial` straight into the activations `hidden`, by the fused
+    /// kernel ([`crate::kernel::first_pair_relu`]) if this build has one for
+    /// the layer: then `true`, and no accumulator is written.
+    #[inline]
+    fn first_fused_pair<const W: usize>(
+        &self,
+        partial: &Partial<W>,
+        goals: [u32; 2],
+        hidden: [&mut [i8; W]; 2],
+    ) -> bool {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return false };
+        let m = usize::from(self.outputs);
+        let (Some(channels), Some(multiplier), Some(shift)) =
+            (partial.channels.get(..m), multiplier.bytes().get(..4 * m), shift.bytes().get(..m))
+        else {
+            return false;
+        };
+        let [h0, h1] = hidden;
+        first_pair_relu(channels, goals, (multiplier, shift), [h0, h1])
     }
 
     /// Hidden layer `index + 1` of two evaluations by the fused kernel

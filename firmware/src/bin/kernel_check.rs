@@ -111,6 +111,37 @@ fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
     })
 }
 
+/// Layer 0 of two evaluations (`kernel::first_pair_relu`, `outputs`
+/// outputs, the multipliers at byte `offset`) against `pair_mac` and
+/// `relu_requantize`, with random shared sums, goal weights, goals,
+/// multipliers and shifts on the 32-bit path: `true` if equal.
+fn check_first_pair(rng: &mut Rng, outputs: usize, offset: usize) -> bool {
+    let mut channels = [[0u32; 2]; MAX_ROWS];
+    let (mut mult, mut shift) = ([0u8; 4 * MAX_ROWS + 3], [0u8; MAX_ROWS]);
+    for o in 0..outputs {
+        channels[o] = [((rng.next() as i32) >> 8) as u32, rng.next()];
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        mult[offset + 4 * o..offset + 4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift[o] = 33 + (rng.next() % 30) as u8;
+    }
+    let goals = [rng.next(), rng.next()];
+    let mult = &mult[offset..offset + 4 * outputs];
+    let mut got = [[0i8; MAX_ROWS]; 2];
+    let [g0, g1] = &mut got;
+    let out = [&mut g0[..outputs], &mut g1[..outputs]];
+    if !kernel::first_pair_relu(&channels[..outputs], goals, (mult, &shift[..outputs]), out) {
+        return false;
+    }
+    (0..2).all(|k| {
+        (0..outputs).all(|o| {
+            let [sum, w] = channels[o];
+            let m = i32::from_le_bytes(mult[4 * o..4 * o + 4].try_into().unwrap_or_default());
+            let acc = kernel::portable::pair_mac(sum as i32, w, goals[k]);
+            got[k][o] == monitor_core::requant::relu_requantize(acc, m, shift[o])
+        })
+    })
+}
+
 #[entry]
 fn main() -> ! {
     assert!(kernel::BACKEND == kernel::Backend::ArmDsp, "built without the arm-dsp kernel");
@@ -164,6 +195,15 @@ fn main() -> ! {
             if !check_fused(&mut rng, &w[offset..], rows) {
                 bad += 1;
                 hprintln!("fused mismatch rows={} offset={}", rows, offset);
+            }
+        }
+    }
+    for outputs in 1..=MAX_ROWS {
+        for offset in 0..4 {
+            cases += 1;
+            if !check_first_pair(&mut rng, outputs, offset) {
+                bad += 1;
+                hprintln!("layer-0 pair mismatch outputs={} offset={}", outputs, offset);
             }
         }
     }

@@ -860,3 +860,75 @@ fn row_triples_relu(
         );
     }
 }
+
+/// [`super::first_pair_relu`]: `false`, having written nothing, unless
+/// every slice holds `channels.len()` outputs and every shift is on the
+/// 32-bit path.
+///
+/// One `asm!` loop, 18 instructions per output for both evaluations, in 12
+/// registers: `r6` and `r7` are not used, as in [`row_pairs`].
+#[inline(never)]
+pub(super) fn first_pair_relu(
+    channels: &[[u32; 2]],
+    goals: [u32; 2],
+    (multiplier, shift): (&[u8], &[u8]),
+    out: [&mut [i8]; 2],
+) -> bool {
+    let [out0, out1] = out;
+    let m = channels.len();
+    let fits = multiplier.len() == 4 * m
+        && shift.len() == m
+        && out0.len() >= m
+        && out1.len() >= m
+        && crate::requant::all_high_word(shift);
+    if m == 0 || !fits {
+        return false;
+    }
+    // SAFETY: output `o < m` reads the two words of `channels[o]` (`r0`, by
+    // 8 bytes per output), bytes `4·o .. 4·o + 4` of `multiplier` (`r2`) and
+    // byte `o` of `shift` (`r3`), and writes byte `o` of both outputs (`r4`,
+    // `r5`): all in bounds, since every slice holds `m` outputs (checked
+    // above). `m ≥ 1` (checked), so the count does not wrap at its `subs`.
+    // `ldrd` needs a word-aligned address, which `[u32; 2]` has; the `ldr`
+    // of the multipliers may be unaligned, which ARMv7-M permits for single
+    // loads (the firmware leaves `CCR.UNALIGN_TRP` clear). Every shift is in
+    // `33..=62` (`all_high_word`), so each `asr` is by `0..=29`. No stack; the
+    // flags (`subs`) and the Q flag (`smlad`) are clobbered.
+    unsafe {
+        asm!(
+            "1:",
+            "ldrd   r10, r11, [r0], #8",
+            "smlad  r12, r11, r8, r10",
+            "smlad  r11, r11, r9, r10",
+            "ldr    r10, [r2], #4",
+            "ldrb   lr, [r3], #1",
+            "sub    lr, lr, #33",
+            "smmul  r12, r12, r10",
+            "smmul  r11, r11, r10",
+            "asr    r12, r12, lr",
+            "asr    r11, r11, lr",
+            "add    r12, r12, #1",
+            "add    r11, r11, #1",
+            "usat   r12, #7, r12, asr #1",
+            "usat   r11, #7, r11, asr #1",
+            "strb   r12, [r4], #1",
+            "strb   r11, [r5], #1",
+            "subs   r1, r1, #1",
+            "bne    1b",
+            inout("r0") channels.as_ptr() => _,
+            inout("r1") m => _,
+            inout("r2") multiplier.as_ptr() => _,
+            inout("r3") shift.as_ptr() => _,
+            inout("r4") out0.as_mut_ptr() => _,
+            inout("r5") out1.as_mut_ptr() => _,
+            in("r8") goals[0],
+            in("r9") goals[1],
+            out("r10") _,
+            out("r11") _,
+            out("r12") _,
+            out("lr") _,
+            options(nostack),
+        );
+    }
+    true
+}

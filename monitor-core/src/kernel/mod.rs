@@ -199,3 +199,41 @@ pub fn dense2_relu_i8(layer: DenseRelu<'_>, x: [&[i8]; 2], out: [&mut [i8]; 2]) 
         false
     }
 }
+
+/// Layer 0 of two evaluations from its shared part, straight into the
+/// activations, if this build has a fused kernel for it: `out[k][o] =
+/// relu_requantize(pair_mac(channels[o][0], channels[o][1], goals[k]),
+/// multiplier[o], shift[o])` for both packed goal inputs `k` and every
+/// output `o < channels.len()`, bit for bit, and `true`. `channels[o]` holds
+/// the shared sum's bits and the packed goal weights
+/// ([`crate::Partial`]); `multiplier` the little-endian `i32` multipliers.
+/// Otherwise it writes nothing and returns `false`.
+///
+/// With [`Backend::ArmDsp`] the kernel serves layers whose shifts are all
+/// on the 32-bit path of [`relu_requantize`](crate::requant::relu_requantize)
+/// (`33..=62`): one `asm!` loop, per output one `ldrd` of the shared words,
+/// two `smlad` and the requantization of both sums in registers. Every
+/// other build returns `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::first_pair_relu;
+/// let mut out = ([0i8; 1], [0i8; 1]);
+/// let fused = first_pair_relu(&[[5, 1]], [2, 3], (&[0, 0, 0, 64], &[40]), [&mut out.0, &mut out.1]);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn first_pair_relu(
+    channels: &[[u32; 2]],
+    goals: [u32; 2],
+    (multiplier, shift): (&[u8], &[u8]),
+    out: [&mut [i8]; 2],
+) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::first_pair_relu(channels, goals, (multiplier, shift), out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (channels, goals, multiplier, shift, out);
+        false
+    }
+}
