@@ -152,6 +152,13 @@ pub(super) fn matvec2_i8(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&mut [i3
     else {
         return;
     };
+    if let ([a0], [a1]) = (&mut *acc0, &mut *acc1) {
+        // One row (an output layer): widening the inputs would cost more
+        // than the products.
+        let [d0, d1] = dot_x2(weights, x);
+        (*a0, *a1) = (a0.wrapping_add(d0), a1.wrapping_add(d1));
+        return;
+    }
     let body = x0.len() - x0.len() % PASS;
     for start in (0..body).step_by(BLOCK) {
         let end = (start + BLOCK).min(body);
@@ -198,6 +205,36 @@ fn interleave(a: [u32; PASS_WORDS], b: [u32; PASS_WORDS]) -> [u32; 2 * PASS_WORD
         *slot = [a0, a1, b0, b1];
     }
     out
+}
+
+/// `Σ_i row[i] · x[k][i]` for both inputs, each addition wrapping: per
+/// four columns, the weight word split once (`sxtb16`) for both inputs and
+/// each input word split in place; the last `len mod 4` columns one product
+/// at a time.
+#[inline(always)]
+fn dot_x2(row: &[u8], x: [&[i8]; 2]) -> [i32; 2] {
+    let [x0, x1] = x;
+    let len = row.len().min(x0.len()).min(x1.len());
+    let (Some(row), Some(x0), Some(x1)) = (row.get(..len), x0.get(..len), x1.get(..len)) else {
+        return [0, 0];
+    };
+    let word = |four: &[i8; 4]| u32::from_le_bytes(four.map(|b| b as u8));
+    let groups =
+        row.as_chunks::<4>().0.iter().zip(x0.as_chunks::<4>().0.iter().zip(x1.as_chunks::<4>().0));
+    let mut sums = [0i32; 2];
+    for (w, (a, b)) in groups {
+        let w = u32::from_le_bytes(*w);
+        let (lo, hi) = (sxtb16(w), sxtb16_ror8(w));
+        for (sum, x) in sums.iter_mut().zip([word(a), word(b)]) {
+            *sum = smlad(hi, sxtb16_ror8(x), smlad(lo, sxtb16(x), *sum));
+        }
+    }
+    let body = len - len % 4;
+    for (sum, x) in sums.iter_mut().zip([x0, x1]) {
+        let rest = row.get(body..).unwrap_or(&[]).iter().zip(x.get(body..).unwrap_or(&[]));
+        *sum = rest.fold(*sum, |s, (&w, &x)| s.wrapping_add(i32::from(w as i8) * i32::from(x)));
+    }
+    sums
 }
 
 /// Columns `body..` of every row against `x[body..]`, one product at a time.
