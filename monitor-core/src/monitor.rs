@@ -682,7 +682,7 @@ impl HazardScan<'_> {
     #[inline]
     fn nearest_dist2(&self, point: &Point) -> f32 {
         match self.clamp {
-            None => lane_min(self.points, |h| dist2(h, point)),
+            None => nearest_unclamped(self.points, point),
             Some(b) => {
                 // `max` then `min`, not `clamp`, which would keep a panic path
                 // for a bound the compiler cannot prove positive.
@@ -703,6 +703,26 @@ fn max(a: f32, b: f32) -> f32 {
 #[inline]
 fn min(a: f32, b: f32) -> f32 {
     if b < a { b } else { a }
+}
+
+/// The smallest squared distance from `point` to `points` as they are,
+/// `+∞` for none: the Cortex-M4F loop of
+/// [`crate::kernel::min_dist2_blocks`] over blocks of eight, then the rest.
+#[cfg(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf"))]
+#[inline]
+fn nearest_unclamped(points: &[Point], point: &Point) -> f32 {
+    use crate::kernel::{DIST_BLOCK, min_dist2_blocks};
+    let (blocks, tail) = points.as_chunks::<DIST_BLOCK>();
+    let m = min_dist2_blocks(blocks, point, f32::INFINITY);
+    tail.iter().fold(m, |m, h| min(m, dist2(h, point)))
+}
+
+/// The smallest squared distance from `point` to `points` as they are,
+/// `+∞` for none, in [`SCAN_LANES`] lanes.
+#[cfg(not(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf")))]
+#[inline]
+fn nearest_unclamped(points: &[Point], point: &Point) -> f32 {
+    lane_min(points, |h| dist2(h, point))
 }
 
 /// `min(f(h))` over `points`, `+∞` for none, in [`SCAN_LANES`] lanes.

@@ -142,6 +142,31 @@ fn check_first_pair(rng: &mut Rng, outputs: usize, offset: usize) -> bool {
     })
 }
 
+/// The hazard scan's loop (`kernel::min_dist2_blocks`) over `blocks`
+/// blocks of random points, some repeated and some at the query point,
+/// against a sequential scan of `geometry::dist2`: `true` if the bits are
+/// equal.
+fn check_min_dist2(rng: &mut Rng, blocks: usize) -> bool {
+    use monitor_core::Point;
+    let coordinate = |rng: &mut Rng| (rng.next() as i32 >> 8) as f32 / 65_536.0;
+    let p = Point::new(coordinate(rng), coordinate(rng));
+    let mut points = [[Point::zeros(); kernel::DIST_BLOCK]; 17];
+    for (i, h) in points.iter_mut().flatten().enumerate() {
+        *h = match rng.next() % 8 {
+            0 => p,
+            1 if i > 0 => Point::new(coordinate(rng), p.y),
+            _ => Point::new(coordinate(rng), coordinate(rng)),
+        };
+    }
+    let points = &points[..blocks];
+    let start = if blocks % 2 == 0 { f32::INFINITY } else { 0.25 };
+    let expected = points.iter().flatten().fold(start, |m, h| {
+        let d = monitor_core::geometry::dist2(h, &p);
+        if d < m { d } else { m }
+    });
+    kernel::min_dist2_blocks(points, &p, start).to_bits() == expected.to_bits()
+}
+
 #[entry]
 fn main() -> ! {
     assert!(kernel::BACKEND == kernel::Backend::ArmDsp, "built without the arm-dsp kernel");
@@ -205,6 +230,13 @@ fn main() -> ! {
                 bad += 1;
                 hprintln!("layer-0 pair mismatch outputs={} offset={}", outputs, offset);
             }
+        }
+    }
+    for blocks in 0..=17 {
+        cases += 1;
+        if !check_min_dist2(&mut rng, blocks) {
+            bad += 1;
+            hprintln!("hazard scan mismatch blocks={}", blocks);
         }
     }
     hprintln!("kernel check: {} cases, {} mismatches", cases, bad);

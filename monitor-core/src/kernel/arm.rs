@@ -969,3 +969,150 @@ pub(super) fn first_pair_relu(
     }
     true
 }
+
+/// Points per block of [`min_dist2_blocks`]: one `vldm` of 16 registers.
+#[cfg(target_abi = "eabihf")]
+pub const DIST_BLOCK: usize = 8;
+
+// The asm reads a point as two consecutive `f32`, `x` first.
+#[cfg(target_abi = "eabihf")]
+const _: () = {
+    assert!(core::mem::size_of::<crate::Point>() == 8);
+    assert!(core::mem::align_of::<crate::Point>() == 4);
+};
+
+/// [`super::min_dist2_blocks`]: `min(m, dist2(h, p))` over the points `h`
+/// of `blocks`, in one `asm!` loop: per block one `vldm` of the 16
+/// coordinates, then per point `vsub`, `vsub`, `vmul`, `vmul`, `vadd` (the
+/// order and roundings of [`crate::geometry::dist2`]) and a compare and
+/// select, with no lane bookkeeping. Only with a hardware FPU (`eabihf`).
+#[cfg(target_abi = "eabihf")]
+#[inline(never)]
+pub(super) fn min_dist2_blocks(
+    blocks: &[[crate::Point; DIST_BLOCK]],
+    p: &crate::Point,
+    m: f32,
+) -> f32 {
+    if blocks.is_empty() {
+        return m;
+    }
+    let min_bits: u32;
+    // SAFETY: block `b < blocks.len()` reads the 16 words of `blocks[b]`
+    // (`r0`, by 64 bytes per block), which hold its eight points' `x` and `y`
+    // in that order (the layout checked above). `blocks` is not empty
+    // (checked), so the count does not wrap at its `subs`. `vldm` needs a
+    // word-aligned address, which `Point` (`f32`) has. The minimum and the
+    // point pass through core registers (Rust hands `s` registers to `asm!`
+    // only with double-precision VFP, which the Cortex-M4F lacks); `s0`–`s18`
+    // and the flags (`subs`, `vmrs`) are clobbered. No stack.
+    unsafe {
+        asm!(
+            "vmov   s16, r2",
+            "vmov   s17, r3",
+            "vmov   s18, r12",
+            "1:",
+            "vldm   r0!, {{s0-s15}}",
+            "vsub.f32 s0, s0, s17",
+            "vsub.f32 s1, s1, s18",
+            "vmul.f32 s0, s0, s0",
+            "vmul.f32 s1, s1, s1",
+            "vadd.f32 s0, s0, s1",
+            "vcmp.f32 s0, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s0",
+            "vsub.f32 s2, s2, s17",
+            "vsub.f32 s3, s3, s18",
+            "vmul.f32 s2, s2, s2",
+            "vmul.f32 s3, s3, s3",
+            "vadd.f32 s2, s2, s3",
+            "vcmp.f32 s2, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s2",
+            "vsub.f32 s4, s4, s17",
+            "vsub.f32 s5, s5, s18",
+            "vmul.f32 s4, s4, s4",
+            "vmul.f32 s5, s5, s5",
+            "vadd.f32 s4, s4, s5",
+            "vcmp.f32 s4, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s4",
+            "vsub.f32 s6, s6, s17",
+            "vsub.f32 s7, s7, s18",
+            "vmul.f32 s6, s6, s6",
+            "vmul.f32 s7, s7, s7",
+            "vadd.f32 s6, s6, s7",
+            "vcmp.f32 s6, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s6",
+            "vsub.f32 s8, s8, s17",
+            "vsub.f32 s9, s9, s18",
+            "vmul.f32 s8, s8, s8",
+            "vmul.f32 s9, s9, s9",
+            "vadd.f32 s8, s8, s9",
+            "vcmp.f32 s8, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s8",
+            "vsub.f32 s10, s10, s17",
+            "vsub.f32 s11, s11, s18",
+            "vmul.f32 s10, s10, s10",
+            "vmul.f32 s11, s11, s11",
+            "vadd.f32 s10, s10, s11",
+            "vcmp.f32 s10, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s10",
+            "vsub.f32 s12, s12, s17",
+            "vsub.f32 s13, s13, s18",
+            "vmul.f32 s12, s12, s12",
+            "vmul.f32 s13, s13, s13",
+            "vadd.f32 s12, s12, s13",
+            "vcmp.f32 s12, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s12",
+            "vsub.f32 s14, s14, s17",
+            "vsub.f32 s15, s15, s18",
+            "vmul.f32 s14, s14, s14",
+            "vmul.f32 s15, s15, s15",
+            "vadd.f32 s14, s14, s15",
+            "vcmp.f32 s14, s16",
+            "vmrs   APSR_nzcv, fpscr",
+            "it     mi",
+            "vmovmi.f32 s16, s14",
+            "subs   r1, r1, #1",
+            "bne    1b",
+            "vmov   r2, s16",
+            inout("r0") blocks.as_ptr() => _,
+            inout("r1") blocks.len() => _,
+            inout("r2") m.to_bits() => min_bits,
+            in("r3") p.x.to_bits(),
+            in("r12") p.y.to_bits(),
+            out("s16") _,
+            out("s17") _,
+            out("s18") _,
+            out("s0") _,
+            out("s1") _,
+            out("s2") _,
+            out("s3") _,
+            out("s4") _,
+            out("s5") _,
+            out("s6") _,
+            out("s7") _,
+            out("s8") _,
+            out("s9") _,
+            out("s10") _,
+            out("s11") _,
+            out("s12") _,
+            out("s13") _,
+            out("s14") _,
+            out("s15") _,
+            options(nostack),
+        );
+    }
+    f32::from_bits(min_bits)
+}

@@ -237,3 +237,20 @@ pub fn first_pair_relu(
         false
     }
 }
+
+/// Points per block of [`min_dist2_blocks`].
+#[cfg(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf"))]
+pub use arm::DIST_BLOCK;
+
+/// `min(m, dist2(h, p))` over every point `h` of `blocks`, with
+/// [`crate::geometry::dist2`]'s order and roundings, `m` when there is
+/// none: the hazard scan's inner loop on Cortex-M4F (FPv4-SP, which has no
+/// `vmin`), one `vldm` per eight points. The minimum of non-NaN values
+/// other than `-0` is one value whatever the order, so the bits equal a
+/// sequential scan. Only in `arm-dsp` builds for `eabihf` targets, which
+/// have the FPU.
+#[cfg(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf"))]
+#[inline]
+pub fn min_dist2_blocks(blocks: &[[crate::Point; DIST_BLOCK]], p: &crate::Point, m: f32) -> f32 {
+    arm::min_dist2_blocks(blocks, p, m)
+}
