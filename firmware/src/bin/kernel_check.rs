@@ -232,6 +232,17 @@ fn main() -> ! {
             }
         }
     }
+    for len in 0..=40 {
+        for offset in 0..4 {
+            cases += 1;
+            rng.fill_i8(&mut xs[0][..len + 3]);
+            let (w, x) = (&w[offset..offset + len], &xs[0][3 - offset..3 - offset + len + offset % 2]);
+            if kernel::dot_i8(w, x) != portable::dot_i8(w, x) {
+                bad += 1;
+                hprintln!("dot mismatch len={} offset={}", len, offset);
+            }
+        }
+    }
     for blocks in 0..=17 {
         cases += 1;
         if !check_min_dist2(&mut rng, blocks) {

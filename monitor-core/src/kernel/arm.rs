@@ -207,6 +207,24 @@ fn interleave(a: [u32; PASS_WORDS], b: [u32; PASS_WORDS]) -> [u32; 2 * PASS_WORD
     out
 }
 
+/// [`super::dot_i8`]: per four columns one word of each operand, split by
+/// `sxtb16` into the matching pairs, and two `smlad`; the last `len mod 4`
+/// columns one product at a time.
+#[inline]
+pub(super) fn dot_i8(w: &[u8], x: &[i8]) -> i32 {
+    let len = w.len().min(x.len());
+    let (Some(w), Some(x)) = (w.get(..len), x.get(..len)) else { return 0 };
+    let word = |four: &[i8; 4]| u32::from_le_bytes(four.map(|b| b as u8));
+    let groups = w.as_chunks::<4>().0.iter().zip(x.as_chunks::<4>().0);
+    let sum = groups.fold(0i32, |s, (w, x)| {
+        let (w, x) = (u32::from_le_bytes(*w), word(x));
+        smlad(sxtb16_ror8(w), sxtb16_ror8(x), smlad(sxtb16(w), sxtb16(x), s))
+    });
+    let body = len - len % 4;
+    let rest = w.get(body..).unwrap_or(&[]).iter().zip(x.get(body..).unwrap_or(&[]));
+    rest.fold(sum, |s, (&w, &x)| s.wrapping_add(i32::from(w as i8) * i32::from(x)))
+}
+
 /// `Σ_i row[i] · x[k][i]` for both inputs, each addition wrapping: per
 /// four columns, the weight word split once (`sxtb16`) for both inputs and
 /// each input word split in place; the last `len mod 4` columns one product

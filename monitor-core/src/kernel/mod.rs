@@ -29,8 +29,9 @@
 //! A binary built with AVX2 enabled faults with an illegal instruction on a CPU
 //! without AVX2: that is the contract of `target-feature`.
 //!
-//! [`dot_i8`] is always the portable kernel: the monitor calls it on the short
-//! rows of layer 0 only.
+//! [`dot_i8`] is the portable kernel, or with [`Backend::ArmDsp`] four
+//! products per two `smlad`: the monitor calls it on the short rows of
+//! layer 0 only.
 
 #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
 mod arm;
@@ -38,7 +39,24 @@ pub mod portable;
 #[cfg(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"))]
 mod x86;
 
-pub use portable::dot_i8;
+/// `Σ w[i] · x[i]`, where each byte of `w` is an `i8` bit pattern; extra
+/// elements of the longer slice are ignored, and each addition wraps. Equal
+/// to [`portable::dot_i8`] bit for bit; with [`Backend::ArmDsp`], four
+/// columns per two `sxtb16` of each operand and two `smlad`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::dot_i8;
+/// // The weight byte 0xFF is -1.
+/// assert_eq!(dot_i8(&[2, 0xFF, 3, 1, 1], &[10, 20, -1, 4, 5]), 2 * 10 - 20 - 3 + 4 + 5);
+/// ```
+#[inline]
+pub fn dot_i8(w: &[u8], x: &[i8]) -> i32 {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::dot_i8(w, x);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    portable::dot_i8(w, x)
+}
 
 /// An implementation of [`matvec_i8`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
