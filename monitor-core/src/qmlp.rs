@@ -25,7 +25,8 @@
 
 use crate::error::ModelError;
 use crate::kernel::{
-    DenseRelu, dense2_relu_i8, dot_i8, first_pair_relu, matvec_i8, matvec2_i8, pair_mac,
+    DenseRelu, dense_relu_i8, dense2_relu_i8, dot_i8, first_pair_relu, matvec_i8, matvec2_i8,
+    pair_mac,
 };
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
@@ -223,6 +224,13 @@ impl<'a> QMlp<'a> {
         scratch.first_sums(first, partial, goal);
         first.emit(&scratch.acc, &mut scratch.front, out);
         for (index, layer) in rest.iter().enumerate() {
+            if let Some(fused) = layer.dense_relu() {
+                let (src, dst) = scratch.activations(index);
+                let n = usize::from(layer.inputs);
+                if dense_relu_i8(fused, src.get(..n).unwrap_or(src), dst) {
+                    continue;
+                }
+            }
             let (src, dst, acc) = scratch.layer(index, layer);
             matvec_i8(layer.weights.bytes(), usize::from(layer.inputs), src, acc);
             layer.emit(acc, dst, out);
@@ -372,23 +380,30 @@ impl QLayer<'_> {
         first_pair_relu(channels, goals, (multiplier, shift), [h0, h1])
     }
 
-    /// Hidden layer `index + 1` of two evaluations by the fused kernel
-    /// ([`crate::kernel::dense2_relu_i8`]), if this build has one for its
-    /// shape: then `true`, and no accumulator is written.
+    /// The layer as the fused kernels read it, if it is a hidden layer with
+    /// a multiplier, a shift and a bias per channel.
     #[inline]
-    fn fused_pair<const W: usize>(&self, index: usize, scratch: [&mut Scratch<W>; 2]) -> bool {
-        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return false };
+    fn dense_relu(&self) -> Option<DenseRelu<'_>> {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return None };
         let m = usize::from(self.outputs);
         if (multiplier.len(), shift.len(), self.bias.len()) != (m, m, m) {
-            return false;
+            return None;
         }
-        let layer = DenseRelu {
+        Some(DenseRelu {
             weights: self.weights.bytes(),
             columns: usize::from(self.inputs),
             bias: self.bias.bytes(),
             multiplier: multiplier.bytes(),
             shift: shift.bytes(),
-        };
+        })
+    }
+
+    /// Hidden layer `index + 1` of two evaluations by the fused kernel
+    /// ([`crate::kernel::dense2_relu_i8`]), if this build has one for its
+    /// shape: then `true`, and no accumulator is written.
+    #[inline]
+    fn fused_pair<const W: usize>(&self, index: usize, scratch: [&mut Scratch<W>; 2]) -> bool {
+        let Some(layer) = self.dense_relu() else { return false };
         let [s0, s1] = scratch;
         let ((src0, dst0), (src1, dst1)) = (s0.activations(index), s1.activations(index));
         let n = usize::from(self.inputs);

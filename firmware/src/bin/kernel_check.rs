@@ -71,7 +71,8 @@ fn check(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&[i32]; 2]) -> bool {
 }
 
 /// The fused hidden layer of two inputs (`kernel::dense2_relu_i8`, 64
-/// columns, `rows` rows, at an unaligned offset in `w` when it is one)
+/// columns, `rows` rows, at an unaligned offset in `w` when it is one), and
+/// of one (`kernel::dense_relu_i8`) from six rows on,
 /// against the portable kernel and `relu_requantize`, with random biases,
 /// multipliers and shifts on the 32-bit path: `true` if equal.
 fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
@@ -96,6 +97,14 @@ fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
     let mut got = [[0i8; MAX_ROWS]; 2];
     let [g0, g1] = &mut got;
     if !kernel::dense2_relu_i8(layer, [&x[0], &x[1]], [&mut g0[..rows], &mut g1[..rows]]) {
+        return false;
+    }
+    // The one-input kernel from six rows on, against the pair's first.
+    let mut single = [0i8; MAX_ROWS];
+    if rows >= 6
+        && (!kernel::dense_relu_i8(layer, &x[0], &mut single[..rows])
+            || single[..rows] != got[0][..rows])
+    {
         return false;
     }
     (0..2).all(|k| {

@@ -1134,3 +1134,240 @@ pub(super) fn min_dist2_blocks(
     }
     f32::from_bits(min_bits)
 }
+
+/// What the loop of [`row_sextets_relu`] keeps in memory: it needs every
+/// register but the stack slot's for the sums of six rows.
+#[repr(C)]
+struct SextetLoop {
+    /// The little-endian `i32` biases of the next six rows.
+    bias: *const u8,
+    /// The little-endian `i32` multipliers of the next six rows.
+    multiplier: *const u8,
+    /// The shifts of the next six rows.
+    shift: *const u8,
+    /// Where the next six activations go.
+    out: *mut i8,
+    /// Passes of six rows still to do.
+    left: usize,
+}
+
+// The asm addresses the fields by these offsets (`[lr, #k]`).
+const _: () = {
+    use core::mem::offset_of;
+    assert!(offset_of!(SextetLoop, bias) == 0 && offset_of!(SextetLoop, multiplier) == 4);
+    assert!(offset_of!(SextetLoop, shift) == 8 && offset_of!(SextetLoop, out) == 12);
+    assert!(offset_of!(SextetLoop, left) == 16);
+};
+
+/// [`super::dense_relu_i8`] on the fast shape of [`dense2_relu`], for one
+/// input: six rows per pass in one `asm!` loop ([`row_sextets_relu`]), the
+/// last `rows mod 6` rows as a pass over the last six. Returns `false`,
+/// having written nothing, on any other shape, or fewer than six rows.
+#[inline(never)]
+pub(super) fn dense_relu(layer: super::DenseRelu<'_>, x: &[i8], out: &mut [i8]) -> bool {
+    let super::DenseRelu { weights, columns, bias, multiplier, shift } = layer;
+    let rows = shift.len();
+    let shapes = rows >= 6
+        && columns == FUSED_COLUMNS
+        && weights.len() == rows * FUSED_COLUMNS
+        && bias.len() == 4 * rows
+        && multiplier.len() == 4 * rows
+        && out.len() >= rows
+        && crate::requant::all_high_word(shift);
+    let Some(passes) = x.get(..FUSED_COLUMNS).map(|x| x.as_chunks::<PASS>().0) else {
+        return false;
+    };
+    if !shapes {
+        return false;
+    }
+    let widened: [[u32; PASS_WORDS]; FUSED_COLUMNS / PASS] =
+        core::array::from_fn(|p| passes.get(p).map_or([0; PASS_WORDS], widen));
+    let sextets = rows / 6;
+    row_sextets_relu(weights, (bias, multiplier, shift), &widened, &mut *out, sextets);
+    // The rows it repeats get the same bits again.
+    let last = rows - 6;
+    if !rows.is_multiple_of(6) {
+        let (Some(w), Some(b), Some(m), Some(s), Some(o)) = (
+            weights.get(last * FUSED_COLUMNS..),
+            bias.get(4 * last..),
+            multiplier.get(4 * last..),
+            shift.get(last..),
+            out.get_mut(last..),
+        ) else {
+            return true;
+        };
+        row_sextets_relu(w, (b, m, s), &widened, o, 1);
+    }
+    true
+}
+
+/// As [`row_triples_relu`], for one input and six rows per pass: per group
+/// of four columns, 31 instructions for 24 multiply-accumulates, each `ldm`
+/// of the input's pairs shared by six rows. `r6` and `r7` are not used, as
+/// in [`row_pairs`]; `r11` is saved with `lr` and holds a sum meanwhile.
+#[inline(always)]
+fn row_sextets_relu(
+    weights: &[u8],
+    (bias, multiplier, shift): (&[u8], &[u8], &[u8]),
+    pairs: &[[u32; PASS_WORDS]; FUSED_COLUMNS / PASS],
+    out: &mut [i8],
+    sextets: usize,
+) {
+    let rows = 6 * sextets;
+    let fits = weights.len() >= rows * FUSED_COLUMNS
+        && bias.len() >= 4 * rows
+        && multiplier.len() >= 4 * rows
+        && shift.len() >= rows
+        && out.len() >= rows;
+    if sextets == 0 || !fits {
+        return;
+    }
+    let mut state = SextetLoop {
+        bias: bias.as_ptr(),
+        multiplier: multiplier.as_ptr(),
+        shift: shift.as_ptr(),
+        out: out.as_mut_ptr(),
+        left: sextets,
+    };
+    // SAFETY: pass `t < sextets` reads bytes `384·t .. 384·t + 384` of
+    // `weights` (`r8`, rows `6t .. 6t + 6` at offsets 0, 64, …, 320, the
+    // first row's pointer advancing by 4 per group and then by 320 to the
+    // next pass), bytes `24·t .. 24·t + 24` of `bias` and `multiplier`,
+    // bytes `6·t .. 6·t + 6` of `shift`, and writes bytes `6·t .. 6·t + 6` of
+    // `out`: all in bounds, since `6·sextets` rows fit in every slice
+    // (checked above). Each pass reads the 32 words of `pairs` at `r9`, which
+    // it steps back to the start after the pass. `sextets ≥ 1` (checked), so
+    // the count does not wrap at its `subs`. It reads and writes `state`,
+    // whose address it keeps in the stack slot of `r11`; the 8 bytes it
+    // pushes are popped before the end, which restores `r11`. `ldm` needs a
+    // word-aligned address, which `pairs` (`u32`) has; the `ldr` of weights,
+    // biases and multipliers may be unaligned, which ARMv7-M permits for
+    // single loads (the firmware leaves `CCR.UNALIGN_TRP` clear). Every shift
+    // is in `33..=62` (the caller's `all_high_word`), so each `asr` is by
+    // `0..=29`. The flags (`subs`) and the Q flag (`smlad`) are clobbered.
+    unsafe {
+        asm!(
+            "push   {{r11, lr}}",
+            "1:",
+            "ldr    lr, [sp]",
+            "ldr    r12, [lr]",
+            "ldr    r0, [r12], #4",
+            "ldr    r1, [r12], #4",
+            "ldr    r4, [r12], #4",
+            "ldr    r5, [r12], #4",
+            "ldr    r10, [r12], #4",
+            "ldr    r11, [r12], #4",
+            "str    r12, [lr]",
+            ".rept  16",
+            "ldm    r9!, {{r2, r3}}",
+            "ldr    r12, [r8, #64]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r1, lr, r2, r1",
+            "smlad  r1, r12, r3, r1",
+            "ldr    r12, [r8, #128]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r4, lr, r2, r4",
+            "smlad  r4, r12, r3, r4",
+            "ldr    r12, [r8, #192]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r5, lr, r2, r5",
+            "smlad  r5, r12, r3, r5",
+            "ldr    r12, [r8, #256]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r10, lr, r2, r10",
+            "smlad  r10, r12, r3, r10",
+            "ldr    r12, [r8, #320]",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r11, lr, r2, r11",
+            "smlad  r11, r12, r3, r11",
+            "ldr    r12, [r8], #4",
+            "sxtb16 lr, r12",
+            "sxtb16 r12, r12, ror #8",
+            "smlad  r0, lr, r2, r0",
+            "smlad  r0, r12, r3, r0",
+            ".endr",
+            "sub    r9, r9, #128",
+            "add    r8, r8, #320",
+            "ldr    r2, [sp]",
+            "ldr    r12, [r2, #4]",
+            "ldr    lr, [r2, #8]",
+            // Each sum: the high word of sum·m, shifted by shift − 33, plus
+            // one, halved and saturated to 0..=127.
+            "ldr    r2, [r12], #4",
+            "ldrb   r3, [lr], #1",
+            "sub    r3, r3, #33",
+            "smmul  r0, r0, r2",
+            "asr    r0, r0, r3",
+            "add    r0, r0, #1",
+            "usat   r0, #7, r0, asr #1",
+            "ldr    r2, [r12], #4",
+            "ldrb   r3, [lr], #1",
+            "sub    r3, r3, #33",
+            "smmul  r1, r1, r2",
+            "asr    r1, r1, r3",
+            "add    r1, r1, #1",
+            "usat   r1, #7, r1, asr #1",
+            "ldr    r2, [r12], #4",
+            "ldrb   r3, [lr], #1",
+            "sub    r3, r3, #33",
+            "smmul  r4, r4, r2",
+            "asr    r4, r4, r3",
+            "add    r4, r4, #1",
+            "usat   r4, #7, r4, asr #1",
+            "ldr    r2, [r12], #4",
+            "ldrb   r3, [lr], #1",
+            "sub    r3, r3, #33",
+            "smmul  r5, r5, r2",
+            "asr    r5, r5, r3",
+            "add    r5, r5, #1",
+            "usat   r5, #7, r5, asr #1",
+            "ldr    r2, [r12], #4",
+            "ldrb   r3, [lr], #1",
+            "sub    r3, r3, #33",
+            "smmul  r10, r10, r2",
+            "asr    r10, r10, r3",
+            "add    r10, r10, #1",
+            "usat   r10, #7, r10, asr #1",
+            "ldr    r2, [r12], #4",
+            "ldrb   r3, [lr], #1",
+            "sub    r3, r3, #33",
+            "smmul  r11, r11, r2",
+            "asr    r11, r11, r3",
+            "add    r11, r11, #1",
+            "usat   r11, #7, r11, asr #1",
+            "ldr    r2, [sp]",
+            "str    r12, [r2, #4]",
+            "str    lr, [r2, #8]",
+            "ldr    r12, [r2, #12]",
+            "strb   r0, [r12], #1",
+            "strb   r1, [r12], #1",
+            "strb   r4, [r12], #1",
+            "strb   r5, [r12], #1",
+            "strb   r10, [r12], #1",
+            "strb   r11, [r12], #1",
+            "str    r12, [r2, #12]",
+            "ldr    r3, [r2, #16]",
+            "subs   r3, r3, #1",
+            "str    r3, [r2, #16]",
+            "bne    1b",
+            "pop    {{r11, lr}}",
+            out("r0") _,
+            out("r1") _,
+            out("r2") _,
+            out("r3") _,
+            out("r4") _,
+            out("r5") _,
+            inout("r8") weights.as_ptr() => _,
+            inout("r9") pairs.as_flattened().as_ptr() => _,
+            out("r10") _,
+            in("r11") &raw mut state,
+            out("r12") _,
+            out("lr") _,
+        );
+    }
+}

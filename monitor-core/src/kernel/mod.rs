@@ -272,3 +272,32 @@ pub use arm::DIST_BLOCK;
 pub fn min_dist2_blocks(blocks: &[[crate::Point; DIST_BLOCK]], p: &crate::Point, m: f32) -> f32 {
     arm::min_dist2_blocks(blocks, p, m)
 }
+
+/// [`dense2_relu_i8`] for one input: `out[o] = relu_requantize(bias[o] +
+/// Σ_i w[o·columns + i] · x[i], multiplier[o], shift[o])` for every row `o`,
+/// bit for bit, and `true`, if this build has a fused kernel for the
+/// layer's shape; otherwise nothing written and `false`.
+///
+/// With [`Backend::ArmDsp`]: the shape of [`dense2_relu_i8`] with at least
+/// six rows, six rows per pass over the input. Every other build returns
+/// `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::{DenseRelu, dense_relu_i8};
+/// let (weights, bias, multiplier) = ([1; 384], [0; 24], [0, 0, 0, 64].repeat(6));
+/// let layer = DenseRelu { weights: &weights, columns: 64, bias: &bias, multiplier: &multiplier, shift: &[40; 6] };
+/// let mut out = [0i8; 6];
+/// let fused = dense_relu_i8(layer, &[1; 64], &mut out);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn dense_relu_i8(layer: DenseRelu<'_>, x: &[i8], out: &mut [i8]) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::dense_relu(layer, x, out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (layer, x, out);
+        false
+    }
+}
