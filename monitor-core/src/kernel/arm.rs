@@ -695,8 +695,8 @@ const _: () = {
 ///
 /// The row triples run in one `asm!` loop ([`row_triples_relu`]), which
 /// starts the sums from the biases and requantizes them in registers; the
-/// last `rows mod 3` rows run as a triple of the last three rows. Fewer
-/// than three rows are not its shape.
+/// last `rows mod 3` rows take [`rows_x2`] over the same widened inputs.
+/// Fewer than three rows are not its shape.
 #[inline(never)]
 pub(super) fn dense2_relu<'a>(
     layer: super::DenseRelu<'_>,
@@ -732,21 +732,33 @@ pub(super) fn dense2_relu<'a>(
         [&mut *out0, &mut *out1],
         triples,
     );
-    // The last `rows mod 3` rows as the last triple: the rows it repeats
-    // get the same bits again.
-    let last = rows - 3;
-    if !rows.is_multiple_of(3) {
-        let (Some(w), Some(b), Some(m), Some(s), Some(o0), Some(o1)) = (
-            weights.get(last * FUSED_COLUMNS..),
-            bias.get(4 * last..),
-            multiplier.get(4 * last..),
-            shift.get(last..),
-            out0.get_mut(last..),
-            out1.get_mut(last..),
-        ) else {
-            return true;
-        };
-        row_triples_relu(w, (b, m, s), &widened, [o0, o1], 1);
+    // The last `rows mod 3` rows, one or two: a row at a time over the same
+    // widened pairs (`rows_x2`), from the biases, then requantized.
+    let done = 3 * triples;
+    let (Some(w), Some(b), Some(m), Some(s)) = (
+        weights.get(done * FUSED_COLUMNS..),
+        bias.get(4 * done..),
+        multiplier.get(4 * done..),
+        shift.get(done..),
+    ) else {
+        return true;
+    };
+    let mut acc = [[0i32; 2]; 2];
+    for (a, b) in acc.iter_mut().flat_map(|a| a.iter_mut().zip(b.as_chunks::<4>().0)) {
+        *a = i32::from_le_bytes(*b);
+    }
+    let rest = rows - done;
+    let [a0, a1] = &mut acc;
+    if let (Some(a0), Some(a1)) = (a0.get_mut(..rest), a1.get_mut(..rest)) {
+        rows_x2(w, FUSED_COLUMNS, 0, &widened, [a0, a1]);
+    }
+    let channels = m.as_chunks::<4>().0.iter().zip(s).take(rest);
+    let outputs = out0.get_mut(done..).unwrap_or(&mut []).iter_mut();
+    let outputs = outputs.zip(out1.get_mut(done..).unwrap_or(&mut []).iter_mut());
+    for (((o0, o1), (m, &s)), (&a0, &a1)) in outputs.zip(channels).zip(acc[0].iter().zip(&acc[1])) {
+        let (m, k) = (i32::from_le_bytes(*m), s.wrapping_sub(crate::requant::FAST_SHIFT));
+        *o0 = crate::requant::relu_requantize_high(a0, m, k);
+        *o1 = crate::requant::relu_requantize_high(a1, m, k);
     }
     true
 }
