@@ -1,8 +1,11 @@
-//! The Cortex-M DSP kernel behind [`super::matvec_i8`],
-//! [`super::matvec2_i8`] and [`super::pair_mac`]: compiled only with the
-//! `arm-dsp` feature on `arm` targets, the CMSIS-NN way: four int8 weights
-//! per 32-bit load, `sxtb16` to split them into two pairs of `i16`, and
-//! `smlad` for two multiply-accumulates per instruction.
+//! The Cortex-M DSP kernels behind [`super::matvec_i8`],
+//! [`super::matvec2_i8`], [`super::dense2_relu_i8`],
+//! [`super::dense_relu_i8`], [`super::first_pair_relu`], [`super::dot_i8`]
+//! and [`super::pair_mac`], and the hazard scan's loop
+//! [`super::min_dist2_blocks`]: compiled only with the `arm-dsp` feature on
+//! `arm` targets, the CMSIS-NN way: four int8 weights per 32-bit load,
+//! `sxtb16` to split them into two pairs of `i16`, and `smlad` for two
+//! multiply-accumulates per instruction.
 //!
 //! # Arithmetic
 //! - `sxtb16 d, w` sign-extends bytes 0 and 2 of `w` into the two halves of
@@ -13,6 +16,10 @@
 //!   and the sum wrapping modulo 2^32 (it sets the sticky Q flag on overflow,
 //!   which nothing reads). That is the wrapping sum of
 //!   [`portable`](super::portable), in another order, so the bits are equal.
+//! - The fused layers requantize as
+//!   [`relu_requantize_high`](crate::requant::relu_requantize_high)
+//!   compiles: `smmul` (the high word of the product), `asr` by
+//!   `shift − 33`, plus one, and `usat #7` of half of it.
 //!
 //! # Loops
 //! - [`row_pairs`], one input: two rows per pass share each `ldm` of the
@@ -25,25 +32,33 @@
 //!   ([`super::dense2_relu_i8`]) 64 columns wide: three rows per pass, each
 //!   `ldm` of the inputs' pairs shared by three rows; 23 instructions for 24
 //!   multiply-accumulates, the sums started from the biases and requantized
-//!   in registers.
+//!   in registers. [`row_sextets_relu`] is the same for one input, six rows
+//!   per pass.
+//! - [`first_pair_relu`]: layer 0 of two evaluations from the shared sums,
+//!   18 instructions per output.
+//! - [`min_dist2_blocks`]: eight hazards per `vldm`, a single minimum.
 //!
 //! The host cannot run this code: the bit-exact replay of the firmware on
 //! QEMU's Cortex-M4 (`tests/firmware_bit_exact.rs`, whose firmware enables
-//! this feature) is the test that holds it equal to the portable kernel.
+//! this feature) and `firmware/src/bin/kernel_check.rs` are the tests that
+//! hold it equal to the portable code.
 //!
 //! # Safety
 //! The helpers [`smlad`], [`sxtb16`] and [`sxtb16_ror8`] are one `asm!`
 //! instruction each, on registers only: no memory access, no stack, no
-//! control flow. Each of the three loops above is one `asm!` block, because
+//! control flow. Each of the loops above is one `asm!` block, because
 //! LLVM kept about 20 instructions of loop control and address arithmetic
-//! around every 8 `smlad` of the same loop written with those helpers. A
-//! loop reads only the weight rows, the widened inputs and the accumulators
-//! that its slices hold, and writes only those accumulators and its own loop
-//! state; [`row_pairs_x2`] also saves and restores four registers on the
-//! stack. Each block's `// SAFETY:` comment derives every pointer range from
-//! the lengths checked just before it. The assembler rejects the DSP
-//! instructions on a core without the DSP extension, so the feature cannot
-//! build into a binary that would fault.
+//! around every 8 `smlad` of the same loop written with those helpers, and
+//! spilled the pointers of the requantization loops. A loop reads only the
+//! weight rows, biases, multipliers, shifts, widened inputs and
+//! accumulators that its slices hold, and writes only those accumulators or
+//! activations and its own loop state; [`row_pairs_x2`] and
+//! [`row_triples_relu`] also save and restore four registers on the stack,
+//! [`row_sextets_relu`] two. Each block's `// SAFETY:` comment derives every
+//! pointer range from the lengths checked just before it. The assembler
+//! rejects the DSP instructions on a core without the DSP extension, so the
+//! feature cannot build into a binary that would fault; the hazard scan's
+//! FPU loop is built only for `eabihf` targets.
 #![allow(unsafe_code)]
 
 use core::arch::asm;
@@ -1000,7 +1015,7 @@ pub(super) fn first_pair_relu(
     true
 }
 
-/// Points per block of [`min_dist2_blocks`]: one `vldm` of 16 registers.
+/// Points per block of [`super::min_dist2_blocks`]: one `vldm` of 16 registers.
 #[cfg(target_abi = "eabihf")]
 pub const DIST_BLOCK: usize = 8;
 
