@@ -25,8 +25,8 @@
 
 use crate::error::ModelError;
 use crate::kernel::{
-    DenseRelu, dense_relu_i8, dense2_relu_i8, dot_i8, first_pair_relu, matvec_i8, matvec2_i8,
-    pair_mac,
+    DenseRelu, FirstRelu, dense_relu_i8, dense2_relu_i8, dot_i8, first_pair_relu, matvec_i8,
+    matvec2_i8, pair_layers_relu, pair_mac,
 };
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
@@ -252,7 +252,12 @@ impl<'a> QMlp<'a> {
         let Some((first, rest)) = self.layers.split_first() else { return };
         let ([s0, s1], [out0, out1]) = (scratch, out);
         let [g0, g1] = goals.map(|g| pack_pair(g[0], g[1]));
-        if !first.first_fused_pair(partial, [g0, g1], [&mut s0.front, &mut s1.front]) {
+        let chained =
+            first.pair_chain(partial, [g0, g1], rest.first(), [&mut s0.back, &mut s1.back]);
+        if chained {
+            // Layers 0 and 1 in one call: layer 1's activations are in `back`,
+            // where the loop below expects them after its first layer.
+        } else if !first.first_fused_pair(partial, [g0, g1], [&mut s0.front, &mut s1.front]) {
             let accs = s0.acc.iter_mut().zip(s1.acc.iter_mut());
             for ((a0, a1), (sum, w)) in accs.zip(partial.shared()).take(usize::from(first.outputs))
             {
@@ -261,7 +266,7 @@ impl<'a> QMlp<'a> {
             }
             first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
         }
-        for (index, layer) in rest.iter().enumerate() {
+        for (index, layer) in rest.iter().enumerate().skip(usize::from(chained)) {
             if layer.fused_pair(index, [&mut *s0, &mut *s1]) {
                 continue;
             }
@@ -356,6 +361,28 @@ impl QLayer<'_> {
                 self.emit(acc1, hidden1, out1);
             }
         }
+    }
+
+    /// Layer 0 of two evaluations and the hidden layer `next` after it, in
+    /// one call of the fused kernel ([`crate::kernel::pair_layers_relu`]) if
+    /// this build has one for both: then `true`, and `hidden` holds `next`'s
+    /// activations.
+    #[inline]
+    fn pair_chain<const W: usize>(
+        &self,
+        partial: &Partial<W>,
+        goals: [u32; 2],
+        next: Option<&QLayer<'_>>,
+        hidden: [&mut [i8; W]; 2],
+    ) -> bool {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return false };
+        let Some(next) = next.and_then(QLayer::dense_relu) else { return false };
+        let m = usize::from(self.outputs);
+        let Some(channels) = partial.channels.get(..m) else { return false };
+        let first =
+            FirstRelu { channels, goals, multiplier: multiplier.bytes(), shift: shift.bytes() };
+        let [h0, h1] = hidden;
+        pair_layers_relu(first, next, [h0, h1])
     }
 
     /// Layer 0 of two evaluations with packed goal inputs `goals`, from the

@@ -176,6 +176,49 @@ fn check_min_dist2(rng: &mut Rng, blocks: usize) -> bool {
     kernel::min_dist2_blocks(points, &p, start).to_bits() == expected.to_bits()
 }
 
+/// Layers 0 and 1 of two evaluations in one call
+/// (`kernel::pair_layers_relu`, 64 outputs of layer 0, `rows` of layer 1)
+/// against `first_pair_relu` and then `dense2_relu_i8`: `true` if equal.
+fn check_layers(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
+    const N: usize = 64;
+    let mut channels = [[0u32; 2]; N];
+    let (mut mult0, mut shift0) = ([0u8; 4 * N], [0u8; N]);
+    for (o, c) in channels.iter_mut().enumerate() {
+        *c = [((rng.next() as i32) >> 8) as u32, rng.next()];
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        mult0[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift0[o] = 33 + (rng.next() % 12) as u8;
+    }
+    let (mut bias, mut mult, mut shift) = ([0u8; 4 * MAX_ROWS], [0u8; 4 * MAX_ROWS], [0u8; MAX_ROWS]);
+    for o in 0..rows {
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        bias[4 * o..4 * o + 4].copy_from_slice(&((rng.next() as i32) >> 14).to_le_bytes());
+        mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift[o] = 33 + (rng.next() % 30) as u8;
+    }
+    let goals = [rng.next(), rng.next()];
+    let first = kernel::FirstRelu { channels: &channels, goals, multiplier: &mult0, shift: &shift0 };
+    let next = kernel::DenseRelu {
+        weights: &w[..rows * N],
+        columns: N,
+        bias: &bias[..4 * rows],
+        multiplier: &mult[..4 * rows],
+        shift: &shift[..rows],
+    };
+    let mut got = [[0i8; MAX_ROWS]; 2];
+    let [g0, g1] = &mut got;
+    if !kernel::pair_layers_relu(first, next, [&mut g0[..rows], &mut g1[..rows]]) {
+        return false;
+    }
+    let mut hidden = [[0i8; N]; 2];
+    let [h0, h1] = &mut hidden;
+    let mut expected = [[0i8; MAX_ROWS]; 2];
+    let [e0, e1] = &mut expected;
+    kernel::first_pair_relu(&channels, goals, (&mult0, &shift0), [h0, h1])
+        && kernel::dense2_relu_i8(next, [&hidden[0], &hidden[1]], [&mut e0[..rows], &mut e1[..rows]])
+        && got == expected
+}
+
 #[entry]
 fn main() -> ! {
     assert!(kernel::BACKEND == kernel::Backend::ArmDsp, "built without the arm-dsp kernel");
@@ -250,6 +293,13 @@ fn main() -> ! {
                 bad += 1;
                 hprintln!("dot mismatch len={} offset={}", len, offset);
             }
+        }
+    }
+    for rows in 3..=MAX_ROWS {
+        cases += 1;
+        if !check_layers(&mut rng, &w[rows % 4..], rows) {
+            bad += 1;
+            hprintln!("layers 0 and 1 mismatch rows={}", rows);
         }
     }
     for blocks in 0..=17 {

@@ -718,32 +718,48 @@ pub(super) fn dense2_relu<'a>(
     x: [&'a [i8]; 2],
     out: [&mut [i8]; 2],
 ) -> bool {
-    let super::DenseRelu { weights, columns, bias, multiplier, shift } = layer;
-    let rows = shift.len();
-    let [out0, out1] = out;
-    let shapes = rows >= 3
-        && columns == FUSED_COLUMNS
-        && weights.len() == rows * FUSED_COLUMNS
-        && bias.len() == 4 * rows
-        && multiplier.len() == 4 * rows
-        && out0.len() >= rows
-        && out1.len() >= rows
-        && crate::requant::all_high_word(shift);
     let passes = |x: &'a [i8]| x.get(..FUSED_COLUMNS).map(|x| x.as_chunks::<PASS>().0);
     let (Some(p0), Some(p1)) = (passes(x[0]), passes(x[1])) else { return false };
-    if !shapes {
+    if !dense2_fits(&layer, &out) {
         return false;
     }
-    let widened: [[u32; 2 * PASS_WORDS]; FUSED_COLUMNS / PASS] =
-        core::array::from_fn(|p| match (p0.get(p), p1.get(p)) {
-            (Some(a), Some(b)) => interleave(widen(a), widen(b)),
-            _ => [0; 2 * PASS_WORDS],
-        });
+    let widened: Widened2 = core::array::from_fn(|p| match (p0.get(p), p1.get(p)) {
+        (Some(a), Some(b)) => interleave(widen(a), widen(b)),
+        _ => [0; 2 * PASS_WORDS],
+    });
+    dense2_widened(layer, &widened, out);
+    true
+}
+
+/// Two inputs of [`FUSED_COLUMNS`] columns as [`row_triples_relu`] reads
+/// them: per pass of [`PASS`] columns, [`interleave`] of their [`widen`].
+type Widened2 = [[u32; 2 * PASS_WORDS]; FUSED_COLUMNS / PASS];
+
+/// Whether [`dense2_relu`] takes `layer` into `out`: its fast shape, at
+/// least three rows, room for every row.
+fn dense2_fits(layer: &super::DenseRelu<'_>, out: &[&mut [i8]; 2]) -> bool {
+    let rows = layer.shift.len();
+    rows >= 3
+        && layer.columns == FUSED_COLUMNS
+        && layer.weights.len() == rows * FUSED_COLUMNS
+        && layer.bias.len() == 4 * rows
+        && layer.multiplier.len() == 4 * rows
+        && out.iter().all(|o| o.len() >= rows)
+        && crate::requant::all_high_word(layer.shift)
+}
+
+/// [`dense2_relu`] from the widened inputs, on a layer that
+/// [`dense2_fits`].
+#[inline(always)]
+fn dense2_widened(layer: super::DenseRelu<'_>, widened: &Widened2, out: [&mut [i8]; 2]) {
+    let super::DenseRelu { weights, bias, multiplier, shift, .. } = layer;
+    let rows = shift.len();
+    let [out0, out1] = out;
     let triples = rows / 3;
     row_triples_relu(
         weights,
         (bias, multiplier, shift),
-        &widened,
+        widened,
         [&mut *out0, &mut *out1],
         triples,
     );
@@ -756,7 +772,7 @@ pub(super) fn dense2_relu<'a>(
         multiplier.get(4 * done..),
         shift.get(done..),
     ) else {
-        return true;
+        return;
     };
     let mut acc = [[0i32; 2]; 2];
     for (a, b) in acc.iter_mut().flat_map(|a| a.iter_mut().zip(b.as_chunks::<4>().0)) {
@@ -765,7 +781,7 @@ pub(super) fn dense2_relu<'a>(
     let rest = rows - done;
     let [a0, a1] = &mut acc;
     if let (Some(a0), Some(a1)) = (a0.get_mut(..rest), a1.get_mut(..rest)) {
-        rows_x2(w, FUSED_COLUMNS, 0, &widened, [a0, a1]);
+        rows_x2(w, FUSED_COLUMNS, 0, widened, [a0, a1]);
     }
     let channels = m.as_chunks::<4>().0.iter().zip(s).take(rest);
     let outputs = out0.get_mut(done..).unwrap_or(&mut []).iter_mut();
@@ -775,7 +791,6 @@ pub(super) fn dense2_relu<'a>(
         *o0 = crate::requant::relu_requantize_high(a0, m, k);
         *o1 = crate::requant::relu_requantize_high(a1, m, k);
     }
-    true
 }
 
 /// `out[k][o] = relu_requantize_high(bias[o] + Σ_c w[o·64 + c] · x_k[c], m[o],
@@ -1397,4 +1412,123 @@ fn row_sextets_relu(
             out("lr") _,
         );
     }
+}
+
+/// [`super::pair_layers_relu`]: `false`, having written nothing, unless
+/// layer 0 has [`FUSED_COLUMNS`] outputs, its shifts are all on the 32-bit
+/// path, and [`dense2_fits`] the next layer.
+#[inline(never)]
+pub(super) fn pair_layers_relu(
+    first: super::FirstRelu<'_>,
+    next: super::DenseRelu<'_>,
+    out: [&mut [i8]; 2],
+) -> bool {
+    let super::FirstRelu { channels, goals, multiplier, shift } = first;
+    let first_fits = channels.len() == FUSED_COLUMNS
+        && multiplier.len() == 4 * FUSED_COLUMNS
+        && shift.len() == FUSED_COLUMNS
+        && crate::requant::all_high_word(shift);
+    if !(first_fits && dense2_fits(&next, &out)) {
+        return false;
+    }
+    let mut widened: Widened2 = [[0; 2 * PASS_WORDS]; FUSED_COLUMNS / PASS];
+    // SAFETY: group `q < 16` of four outputs reads the eight words of
+    // `channels[4q .. 4q + 4]` (`r0`, by 8 bytes per output), bytes
+    // `16q .. 16q + 16` of `multiplier` (`r2`) and `4q .. 4q + 4` of `shift`
+    // (`r3`), all of which hold 64 outputs (checked above), and writes the
+    // halfwords at bytes `16q .. 16q + 16` of `widened` (`r4`), whose 256
+    // bytes hold the 16 groups: output `4q + j` of input `k` is the half
+    // `j >> 1` of word `4q + 2k + (j & 1)`, the pairs `(x0, x2)`, `(x1, x3)`
+    // of [`widen`] interleaved as [`interleave`] does. The count starts at
+    // 16, so it does not wrap at its `subs`. `ldrd` and `strh` need aligned
+    // addresses, which `[u32; 2]` and `u32` have; the `ldr` of the
+    // multipliers may be unaligned, which ARMv7-M permits for single loads.
+    // Every shift is in `33..=62` (`all_high_word`), so each `asr` is by
+    // `0..=29`. No stack; the flags (`subs`) and the Q flag are clobbered.
+    unsafe {
+        asm!(
+            "1:",
+            "ldrd   r10, r11, [r0], #8",
+            "smlad  r12, r11, r8, r10",
+            "smlad  r11, r11, r9, r10",
+            "ldr    r10, [r2], #4",
+            "ldrb   lr, [r3], #1",
+            "sub    lr, lr, #33",
+            "smmul  r12, r12, r10",
+            "smmul  r11, r11, r10",
+            "asr    r12, r12, lr",
+            "asr    r11, r11, lr",
+            "add    r12, r12, #1",
+            "add    r11, r11, #1",
+            "usat   r12, #7, r12, asr #1",
+            "usat   r11, #7, r11, asr #1",
+            "strh   r12, [r4, #0]",
+            "strh   r11, [r4, #8]",
+            "ldrd   r10, r11, [r0], #8",
+            "smlad  r12, r11, r8, r10",
+            "smlad  r11, r11, r9, r10",
+            "ldr    r10, [r2], #4",
+            "ldrb   lr, [r3], #1",
+            "sub    lr, lr, #33",
+            "smmul  r12, r12, r10",
+            "smmul  r11, r11, r10",
+            "asr    r12, r12, lr",
+            "asr    r11, r11, lr",
+            "add    r12, r12, #1",
+            "add    r11, r11, #1",
+            "usat   r12, #7, r12, asr #1",
+            "usat   r11, #7, r11, asr #1",
+            "strh   r12, [r4, #4]",
+            "strh   r11, [r4, #12]",
+            "ldrd   r10, r11, [r0], #8",
+            "smlad  r12, r11, r8, r10",
+            "smlad  r11, r11, r9, r10",
+            "ldr    r10, [r2], #4",
+            "ldrb   lr, [r3], #1",
+            "sub    lr, lr, #33",
+            "smmul  r12, r12, r10",
+            "smmul  r11, r11, r10",
+            "asr    r12, r12, lr",
+            "asr    r11, r11, lr",
+            "add    r12, r12, #1",
+            "add    r11, r11, #1",
+            "usat   r12, #7, r12, asr #1",
+            "usat   r11, #7, r11, asr #1",
+            "strh   r12, [r4, #2]",
+            "strh   r11, [r4, #10]",
+            "ldrd   r10, r11, [r0], #8",
+            "smlad  r12, r11, r8, r10",
+            "smlad  r11, r11, r9, r10",
+            "ldr    r10, [r2], #4",
+            "ldrb   lr, [r3], #1",
+            "sub    lr, lr, #33",
+            "smmul  r12, r12, r10",
+            "smmul  r11, r11, r10",
+            "asr    r12, r12, lr",
+            "asr    r11, r11, lr",
+            "add    r12, r12, #1",
+            "add    r11, r11, #1",
+            "usat   r12, #7, r12, asr #1",
+            "usat   r11, #7, r11, asr #1",
+            "strh   r12, [r4, #6]",
+            "strh   r11, [r4, #14]",
+            "add    r4, r4, #16",
+            "subs   r1, r1, #1",
+            "bne    1b",
+            inout("r0") channels.as_ptr() => _,
+            inout("r1") FUSED_COLUMNS / 4 => _,
+            inout("r2") multiplier.as_ptr() => _,
+            inout("r3") shift.as_ptr() => _,
+            inout("r4") widened.as_flattened_mut().as_mut_ptr() => _,
+            in("r8") goals[0],
+            in("r9") goals[1],
+            out("r10") _,
+            out("r11") _,
+            out("r12") _,
+            out("lr") _,
+            options(nostack),
+        );
+    }
+    dense2_widened(next, &widened, out);
+    true
 }

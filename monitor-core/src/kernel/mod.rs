@@ -301,3 +301,50 @@ pub fn dense_relu_i8(layer: DenseRelu<'_>, x: &[i8], out: &mut [i8]) -> bool {
         false
     }
 }
+
+/// Layer 0 of two evaluations as [`first_pair_relu`] reads it: the shared
+/// part, the two packed goal inputs and the layer's requantization.
+#[derive(Debug, Clone, Copy)]
+pub struct FirstRelu<'a> {
+    /// Per output, the shared sum's bits and the packed goal weights.
+    pub channels: &'a [[u32; 2]],
+    /// The two packed goal inputs.
+    pub goals: [u32; 2],
+    /// Little-endian `i32` multipliers, one per output.
+    pub multiplier: &'a [u8],
+    /// Shifts, one per output.
+    pub shift: &'a [u8],
+}
+
+/// Layer 0 ([`first_pair_relu`]) and the hidden layer after it
+/// ([`dense2_relu_i8`]) of two evaluations in one call, if this build has a
+/// fused kernel for both: then `out` holds the second layer's activations,
+/// bit for bit those of the two calls, and the result is `true`; otherwise
+/// nothing is written and it is `false`.
+///
+/// With [`Backend::ArmDsp`], for a layer 0 of 64 outputs and a next layer
+/// that [`dense2_relu_i8`] fuses: layer 0's activations go straight into the
+/// widened, interleaved pairs the next layer's loop loads, so neither the
+/// int8 activations nor their widening exist. Every other build returns
+/// `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::{DenseRelu, FirstRelu, pair_layers_relu};
+/// let first = FirstRelu { channels: &[[0, 0]; 64], goals: [0, 0], multiplier: &[64; 256], shift: &[40; 64] };
+/// let (weights, bias, multiplier) = ([1; 192], [0; 12], [0, 0, 0, 64].repeat(3));
+/// let next = DenseRelu { weights: &weights, columns: 64, bias: &bias, multiplier: &multiplier, shift: &[40; 3] };
+/// let (mut a, mut b) = ([0i8; 3], [0i8; 3]);
+/// let fused = pair_layers_relu(first, next, [&mut a, &mut b]);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn pair_layers_relu(first: FirstRelu<'_>, next: DenseRelu<'_>, out: [&mut [i8]; 2]) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::pair_layers_relu(first, next, out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (first, next, out);
+        false
+    }
+}
