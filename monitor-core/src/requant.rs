@@ -73,24 +73,26 @@ pub(crate) fn relu_requantize_high(acc: i32, m: i32, k: u8) -> i8 {
 }
 
 /// Whether every shift of `shifts` is on the 32-bit path of
-/// [`relu_requantize`] (`FAST_SHIFT..=62`), tested four bytes at a time.
+/// [`relu_requantize`] (`FAST_SHIFT..=62`), tested four bytes at a time
+/// without a branch per word.
 ///
-/// A word passes when no byte is 0 and every byte less one lies in `32..64`
-/// (so the byte is in `33..=64`), and every byte plus one is below 64 (so
-/// the byte is at most 62). A byte 0 borrows from the next one, but is
-/// itself `0xFF` after the subtraction and fails; with no byte 0 neither
-/// sum carries across bytes. Only the fused kernel of
-/// [`crate::kernel::dense2_relu_i8`] needs it.
+/// A word passes when every byte less one, with bit 5 flipped, has its top
+/// three bits clear (the byte is in `33..=64`), and every byte plus one has
+/// its top two bits clear (the byte is at most 62). A byte 0 borrows from
+/// the next one, but is itself `0xFF` after the subtraction and fails; with
+/// no byte 0, and so no borrow, a byte `0xFF` fails the first test too, so
+/// no carry of the addition can hide a failure.
+/// Only the fused kernels of [`crate::kernel`] need it.
 #[cfg(any(test, all(feature = "arm-dsp", target_arch = "arm")))]
 pub(crate) fn all_high_word(shifts: &[u8]) -> bool {
     let (words, tail) = shifts.as_chunks::<4>();
-    let word_ok = |w: &[u8; 4]| {
+    let failed = words.iter().fold(0u32, |failed, w| {
         let w = u32::from_le_bytes(*w);
-        let less_one = w.wrapping_sub(0x0101_0101) & 0xE0E0_E0E0;
+        let less_one = (w.wrapping_sub(0x0101_0101) ^ 0x2020_2020) & 0xE0E0_E0E0;
         let plus_one = w.wrapping_add(0x0101_0101) & 0xC0C0_C0C0;
-        less_one == 0x2020_2020 && plus_one == 0
-    };
-    words.iter().all(word_ok) && tail.iter().all(|s| (FAST_SHIFT..=62).contains(s))
+        failed | less_one | plus_one
+    });
+    failed == 0 && tail.iter().all(|s| (FAST_SHIFT..=62).contains(s))
 }
 
 /// The fixed-point pair `(m, shift)` of a positive real multiplier.
