@@ -302,8 +302,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     ///
     /// | target | instructions | time | stack |
     /// |---|---|---|---|
-    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 487 022 | est. 0.65–0.72 M cycles, 3.9–4.3 ms at 168 MHz | 2 816 B painted, 2 888 B static bound |
-    /// | the same, the sweeping model (V 2→4→1, `K = 20`, `H = 128`) | 56 089 | est. 67–77 k cycles, 400–456 µs at 168 MHz | 2 572 B painted |
+    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 393 933 | est. 0.50–0.54 M cycles, 3.0–3.2 ms at 168 MHz | 2 896 B painted, 2 968 B static bound |
+    /// | the same, the sweeping model (V 2→4→1, `K = 20`, `H = 128`) | 48 861 | est. 60–69 k cycles, 357–409 µs at 168 MHz | 2 652 B painted |
     /// | x86-64 AVX2 (`bash monitor-core/benches/instructions.sh`) | 166 051 | 20.3 µs median, 95 % CI [18.8, 21.8] (criterion, 2-core EPYC VM) | – |
     ///
     /// The instruction counts are exact and repeat run to run; the cycles
@@ -682,7 +682,7 @@ impl HazardScan<'_> {
     #[inline]
     fn nearest_dist2(&self, point: &Point) -> f32 {
         match self.clamp {
-            None => lane_min(self.points, |h| dist2(h, point)),
+            None => nearest_unclamped(self.points, point),
             Some(b) => {
                 // `max` then `min`, not `clamp`, which would keep a panic path
                 // for a bound the compiler cannot prove positive.
@@ -703,6 +703,26 @@ fn max(a: f32, b: f32) -> f32 {
 #[inline]
 fn min(a: f32, b: f32) -> f32 {
     if b < a { b } else { a }
+}
+
+/// The smallest squared distance from `point` to `points` as they are,
+/// `+∞` for none: the Cortex-M4F loop of
+/// [`crate::kernel::min_dist2_blocks`] over blocks of eight, then the rest.
+#[cfg(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf"))]
+#[inline]
+fn nearest_unclamped(points: &[Point], point: &Point) -> f32 {
+    use crate::kernel::{DIST_BLOCK, min_dist2_blocks};
+    let (blocks, tail) = points.as_chunks::<DIST_BLOCK>();
+    let m = min_dist2_blocks(blocks, point, f32::INFINITY);
+    tail.iter().fold(m, |m, h| min(m, dist2(h, point)))
+}
+
+/// The smallest squared distance from `point` to `points` as they are,
+/// `+∞` for none, in [`SCAN_LANES`] lanes.
+#[cfg(not(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf")))]
+#[inline]
+fn nearest_unclamped(points: &[Point], point: &Point) -> f32 {
+    lane_min(points, |h| dist2(h, point))
 }
 
 /// `min(f(h))` over `points`, `+∞` for none, in [`SCAN_LANES`] lanes.

@@ -24,7 +24,10 @@
 //! sums in [`crate::kernel`] never wrap.
 
 use crate::error::ModelError;
-use crate::kernel::{dot_i8, matvec_i8, matvec2_i8, pair_mac};
+use crate::kernel::{
+    DenseRelu, FirstRelu, dense_relu_i8, dense2_relu_i8, dot_i8, first_pair_relu, matvec_i8,
+    matvec2_i8, pair_layers_relu, pair_mac,
+};
 use crate::le::LeSlice;
 use crate::requant::relu_requantize;
 
@@ -114,22 +117,28 @@ impl<const W: usize> Default for Scratch<W> {
 /// stored contiguously, `w[o][0]` and `w[o][1]` as the `i16` halves of one
 /// word, so that each candidate's layer-0 update is one multiply-add of a
 /// pair per output ([`crate::kernel::pair_mac`], one `smlad` on Cortex-M).
+/// Each output's two words sit side by side (`[sum, goal weights]`), so
+/// that one `ldrd` loads both.
 #[derive(Debug, Clone)]
 pub struct Partial<const W: usize> {
-    sums: [i32; W],
-    goal_weights: [u32; W],
+    channels: [[u32; 2]; W],
 }
 
 impl<const W: usize> Default for Partial<W> {
     fn default() -> Self {
-        Self { sums: [0; W], goal_weights: [0; W] }
+        Self { channels: [[0; 2]; W] }
     }
 }
 
 impl<const W: usize> Partial<W> {
     /// The shared accumulator part of output `o`, or `None` past the width.
     pub fn sum(&self, o: usize) -> Option<i32> {
-        self.sums.get(o).copied()
+        self.channels.get(o).map(|&[sum, _]| sum as i32)
+    }
+
+    /// Each output's shared sum and packed goal weights.
+    fn shared(&self) -> impl Iterator<Item = (i32, u32)> + '_ {
+        self.channels.iter().map(|&[sum, w]| (sum as i32, w))
     }
 }
 
@@ -193,11 +202,10 @@ impl<'a> QMlp<'a> {
         let Some(layer) = self.layers.first() else { return };
         let n = usize::from(layer.inputs);
         let rows = layer.weights.bytes().chunks_exact(n.max(1)).zip(layer.bias.iter());
-        let slots = partial.sums.iter_mut().zip(partial.goal_weights.iter_mut());
-        for ((sum, goal_weights), (row, bias)) in slots.zip(rows) {
-            *sum = bias.wrapping_add(dot_i8(row.get(GOAL_DIMS..).unwrap_or(&[]), intrinsic));
+        for (slot, (row, bias)) in partial.channels.iter_mut().zip(rows) {
+            let sum = bias.wrapping_add(dot_i8(row.get(GOAL_DIMS..).unwrap_or(&[]), intrinsic));
             let w = |i: usize| row.get(i).map_or(0, |&b| b as i8);
-            *goal_weights = pack_pair(w(0), w(1));
+            *slot = [sum as u32, pack_pair(w(0), w(1))];
         }
     }
 
@@ -216,6 +224,13 @@ impl<'a> QMlp<'a> {
         scratch.first_sums(first, partial, goal);
         first.emit(&scratch.acc, &mut scratch.front, out);
         for (index, layer) in rest.iter().enumerate() {
+            if let Some(fused) = layer.dense_relu() {
+                let (src, dst) = scratch.activations(index);
+                let n = usize::from(layer.inputs);
+                if dense_relu_i8(fused, src.get(..n).unwrap_or(src), dst) {
+                    continue;
+                }
+            }
             let (src, dst, acc) = scratch.layer(index, layer);
             matvec_i8(layer.weights.bytes(), usize::from(layer.inputs), src, acc);
             layer.emit(acc, dst, out);
@@ -237,14 +252,24 @@ impl<'a> QMlp<'a> {
         let Some((first, rest)) = self.layers.split_first() else { return };
         let ([s0, s1], [out0, out1]) = (scratch, out);
         let [g0, g1] = goals.map(|g| pack_pair(g[0], g[1]));
-        let shared = partial.sums.iter().zip(&partial.goal_weights);
-        let accs = s0.acc.iter_mut().zip(s1.acc.iter_mut());
-        for ((a0, a1), (&sum, &w)) in accs.zip(shared).take(usize::from(first.outputs)) {
-            *a0 = pair_mac(sum, w, g0);
-            *a1 = pair_mac(sum, w, g1);
+        let chained =
+            first.pair_chain(partial, [g0, g1], rest.first(), [&mut s0.back, &mut s1.back]);
+        if chained {
+            // Layers 0 and 1 in one call: layer 1's activations are in `back`,
+            // where the loop below expects them after its first layer.
+        } else if !first.first_fused_pair(partial, [g0, g1], [&mut s0.front, &mut s1.front]) {
+            let accs = s0.acc.iter_mut().zip(s1.acc.iter_mut());
+            for ((a0, a1), (sum, w)) in accs.zip(partial.shared()).take(usize::from(first.outputs))
+            {
+                *a0 = pair_mac(sum, w, g0);
+                *a1 = pair_mac(sum, w, g1);
+            }
+            first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
         }
-        first.emit_pair([&s0.acc, &s1.acc], [&mut s0.front, &mut s1.front], [out0, out1]);
-        for (index, layer) in rest.iter().enumerate() {
+        for (index, layer) in rest.iter().enumerate().skip(usize::from(chained)) {
+            if layer.fused_pair(index, [&mut *s0, &mut *s1]) {
+                continue;
+            }
             let ((src0, dst0, acc0), (src1, dst1, acc1)) =
                 (s0.layer(index, layer), s1.layer(index, layer));
             let n = usize::from(layer.inputs);
@@ -259,10 +284,18 @@ impl<const W: usize> Scratch<W> {
     #[inline]
     fn first_sums(&mut self, first: &QLayer<'_>, partial: &Partial<W>, goal: [i8; GOAL_DIMS]) {
         let g = pack_pair(goal[0], goal[1]);
-        let shared = partial.sums.iter().zip(&partial.goal_weights);
-        for (a, (&sum, &w)) in self.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
+        let shared = partial.shared();
+        for (a, (sum, w)) in self.acc.iter_mut().zip(shared).take(usize::from(first.outputs)) {
             *a = pair_mac(sum, w, g);
         }
+    }
+
+    /// Hidden layer `index + 1`'s input and output activations, as
+    /// [`Scratch::layer`] alternates them.
+    #[inline]
+    fn activations(&mut self, index: usize) -> (&[i8], &mut [i8]) {
+        let Self { front, back, .. } = self;
+        if index.is_multiple_of(2) { (front, back) } else { (back, front) }
     }
 
     /// Hidden layer `index + 1`'s input activations, output activations and
@@ -328,6 +361,81 @@ impl QLayer<'_> {
                 self.emit(acc1, hidden1, out1);
             }
         }
+    }
+
+    /// Layer 0 of two evaluations and the hidden layer `next` after it, in
+    /// one call of the fused kernel ([`crate::kernel::pair_layers_relu`]) if
+    /// this build has one for both: then `true`, and `hidden` holds `next`'s
+    /// activations.
+    #[inline]
+    fn pair_chain<const W: usize>(
+        &self,
+        partial: &Partial<W>,
+        goals: [u32; 2],
+        next: Option<&QLayer<'_>>,
+        hidden: [&mut [i8; W]; 2],
+    ) -> bool {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return false };
+        let Some(next) = next.and_then(QLayer::dense_relu) else { return false };
+        let m = usize::from(self.outputs);
+        let Some(channels) = partial.channels.get(..m) else { return false };
+        let first =
+            FirstRelu { channels, goals, multiplier: multiplier.bytes(), shift: shift.bytes() };
+        let [h0, h1] = hidden;
+        pair_layers_relu(first, next, [h0, h1])
+    }
+
+    /// Layer 0 of two evaluations with packed goal inputs `goals`, from the
+    /// shared `partial` straight into the activations `hidden`, by the fused
+    /// kernel ([`crate::kernel::first_pair_relu`]) if this build has one for
+    /// the layer: then `true`, and no accumulator is written.
+    #[inline]
+    fn first_fused_pair<const W: usize>(
+        &self,
+        partial: &Partial<W>,
+        goals: [u32; 2],
+        hidden: [&mut [i8; W]; 2],
+    ) -> bool {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return false };
+        let m = usize::from(self.outputs);
+        let (Some(channels), Some(multiplier), Some(shift)) =
+            (partial.channels.get(..m), multiplier.bytes().get(..4 * m), shift.bytes().get(..m))
+        else {
+            return false;
+        };
+        let [h0, h1] = hidden;
+        first_pair_relu(channels, goals, (multiplier, shift), [h0, h1])
+    }
+
+    /// The layer as the fused kernels read it, if it is a hidden layer with
+    /// a multiplier, a shift and a bias per channel.
+    #[inline]
+    fn dense_relu(&self) -> Option<DenseRelu<'_>> {
+        let LayerOutput::Requantize { multiplier, shift, .. } = self.output else { return None };
+        let m = usize::from(self.outputs);
+        if (multiplier.len(), shift.len(), self.bias.len()) != (m, m, m) {
+            return None;
+        }
+        Some(DenseRelu {
+            weights: self.weights.bytes(),
+            columns: usize::from(self.inputs),
+            bias: self.bias.bytes(),
+            multiplier: multiplier.bytes(),
+            shift: shift.bytes(),
+        })
+    }
+
+    /// Hidden layer `index + 1` of two evaluations by the fused kernel
+    /// ([`crate::kernel::dense2_relu_i8`]), if this build has one for its
+    /// shape: then `true`, and no accumulator is written.
+    #[inline]
+    fn fused_pair<const W: usize>(&self, index: usize, scratch: [&mut Scratch<W>; 2]) -> bool {
+        let Some(layer) = self.dense_relu() else { return false };
+        let [s0, s1] = scratch;
+        let ((src0, dst0), (src1, dst1)) = (s0.activations(index), s1.activations(index));
+        let n = usize::from(self.inputs);
+        let x = [src0.get(..n).unwrap_or(src0), src1.get(..n).unwrap_or(src1)];
+        dense2_relu_i8(layer, x, [dst0, dst1])
     }
 
     /// `s_in · s_w[o]`: the real value of one accumulator step of output `o`.

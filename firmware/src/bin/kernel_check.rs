@@ -70,6 +70,155 @@ fn check(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&[i32]; 2]) -> bool {
     single == expected[0] && got == expected
 }
 
+/// The fused hidden layer of two inputs (`kernel::dense2_relu_i8`, 64
+/// columns, `rows` rows, at an unaligned offset in `w` when it is one), and
+/// of one (`kernel::dense_relu_i8`) from six rows on,
+/// against the portable kernel and `relu_requantize`, with random biases,
+/// multipliers and shifts on the 32-bit path: `true` if equal.
+fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
+    const N: usize = 64;
+    let (mut bias, mut mult, mut shift) = ([0u8; 4 * MAX_ROWS], [0u8; 4 * MAX_ROWS], [0u8; MAX_ROWS]);
+    let mut x = [[0i8; N]; 2];
+    x.iter_mut().for_each(|x| rng.fill_i8(x));
+    for o in 0..rows {
+        let b = (rng.next() as i32) >> 12;
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        bias[4 * o..4 * o + 4].copy_from_slice(&b.to_le_bytes());
+        mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift[o] = 33 + (rng.next() % 30) as u8;
+    }
+    let layer = kernel::DenseRelu {
+        weights: &w[..rows * N],
+        columns: N,
+        bias: &bias[..4 * rows],
+        multiplier: &mult[..4 * rows],
+        shift: &shift[..rows],
+    };
+    let mut got = [[0i8; MAX_ROWS]; 2];
+    let [g0, g1] = &mut got;
+    if !kernel::dense2_relu_i8(layer, [&x[0], &x[1]], [&mut g0[..rows], &mut g1[..rows]]) {
+        return false;
+    }
+    // The one-input kernel from six rows on, against the pair's first.
+    let mut single = [0i8; MAX_ROWS];
+    if rows >= 6
+        && (!kernel::dense_relu_i8(layer, &x[0], &mut single[..rows])
+            || single[..rows] != got[0][..rows])
+    {
+        return false;
+    }
+    (0..2).all(|k| {
+        let mut acc = [0i32; MAX_ROWS];
+        for o in 0..rows {
+            acc[o] = i32::from_le_bytes(bias[4 * o..4 * o + 4].try_into().unwrap_or_default());
+        }
+        portable::matvec_i8(layer.weights, N, &x[k], &mut acc[..rows]);
+        (0..rows).all(|o| {
+            let m = i32::from_le_bytes(mult[4 * o..4 * o + 4].try_into().unwrap_or_default());
+            got[k][o] == monitor_core::requant::relu_requantize(acc[o], m, shift[o])
+        })
+    })
+}
+
+/// Layer 0 of two evaluations (`kernel::first_pair_relu`, `outputs`
+/// outputs, the multipliers at byte `offset`) against `pair_mac` and
+/// `relu_requantize`, with random shared sums, goal weights, goals,
+/// multipliers and shifts on the 32-bit path: `true` if equal.
+fn check_first_pair(rng: &mut Rng, outputs: usize, offset: usize) -> bool {
+    let mut channels = [[0u32; 2]; MAX_ROWS];
+    let (mut mult, mut shift) = ([0u8; 4 * MAX_ROWS + 3], [0u8; MAX_ROWS]);
+    for o in 0..outputs {
+        channels[o] = [((rng.next() as i32) >> 8) as u32, rng.next()];
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        mult[offset + 4 * o..offset + 4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift[o] = 33 + (rng.next() % 30) as u8;
+    }
+    let goals = [rng.next(), rng.next()];
+    let mult = &mult[offset..offset + 4 * outputs];
+    let mut got = [[0i8; MAX_ROWS]; 2];
+    let [g0, g1] = &mut got;
+    let out = [&mut g0[..outputs], &mut g1[..outputs]];
+    if !kernel::first_pair_relu(&channels[..outputs], goals, (mult, &shift[..outputs]), out) {
+        return false;
+    }
+    (0..2).all(|k| {
+        (0..outputs).all(|o| {
+            let [sum, w] = channels[o];
+            let m = i32::from_le_bytes(mult[4 * o..4 * o + 4].try_into().unwrap_or_default());
+            let acc = kernel::portable::pair_mac(sum as i32, w, goals[k]);
+            got[k][o] == monitor_core::requant::relu_requantize(acc, m, shift[o])
+        })
+    })
+}
+
+/// The hazard scan's loop (`kernel::min_dist2_blocks`) over `blocks`
+/// blocks of random points, some repeated and some at the query point,
+/// against a sequential scan of `geometry::dist2`: `true` if the bits are
+/// equal.
+fn check_min_dist2(rng: &mut Rng, blocks: usize) -> bool {
+    use monitor_core::Point;
+    let coordinate = |rng: &mut Rng| (rng.next() as i32 >> 8) as f32 / 65_536.0;
+    let p = Point::new(coordinate(rng), coordinate(rng));
+    let mut points = [[Point::zeros(); kernel::DIST_BLOCK]; 17];
+    for (i, h) in points.iter_mut().flatten().enumerate() {
+        *h = match rng.next() % 8 {
+            0 => p,
+            1 if i > 0 => Point::new(coordinate(rng), p.y),
+            _ => Point::new(coordinate(rng), coordinate(rng)),
+        };
+    }
+    let points = &points[..blocks];
+    let start = if blocks % 2 == 0 { f32::INFINITY } else { 0.25 };
+    let expected = points.iter().flatten().fold(start, |m, h| {
+        let d = monitor_core::geometry::dist2(h, &p);
+        if d < m { d } else { m }
+    });
+    kernel::min_dist2_blocks(points, &p, start).to_bits() == expected.to_bits()
+}
+
+/// Layers 0 and 1 of two evaluations in one call
+/// (`kernel::pair_layers_relu`, 64 outputs of layer 0, `rows` of layer 1)
+/// against `first_pair_relu` and then `dense2_relu_i8`: `true` if equal.
+fn check_layers(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
+    const N: usize = 64;
+    let mut channels = [[0u32; 2]; N];
+    let (mut mult0, mut shift0) = ([0u8; 4 * N], [0u8; N]);
+    for (o, c) in channels.iter_mut().enumerate() {
+        *c = [((rng.next() as i32) >> 8) as u32, rng.next()];
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        mult0[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift0[o] = 33 + (rng.next() % 12) as u8;
+    }
+    let (mut bias, mut mult, mut shift) = ([0u8; 4 * MAX_ROWS], [0u8; 4 * MAX_ROWS], [0u8; MAX_ROWS]);
+    for o in 0..rows {
+        let m = (1 << 30) | (rng.next() >> 2) as i32;
+        bias[4 * o..4 * o + 4].copy_from_slice(&((rng.next() as i32) >> 14).to_le_bytes());
+        mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+        shift[o] = 33 + (rng.next() % 30) as u8;
+    }
+    let goals = [rng.next(), rng.next()];
+    let first = kernel::FirstRelu { channels: &channels, goals, multiplier: &mult0, shift: &shift0 };
+    let next = kernel::DenseRelu {
+        weights: &w[..rows * N],
+        columns: N,
+        bias: &bias[..4 * rows],
+        multiplier: &mult[..4 * rows],
+        shift: &shift[..rows],
+    };
+    let mut got = [[0i8; MAX_ROWS]; 2];
+    let [g0, g1] = &mut got;
+    if !kernel::pair_layers_relu(first, next, [&mut g0[..rows], &mut g1[..rows]]) {
+        return false;
+    }
+    let mut hidden = [[0i8; N]; 2];
+    let [h0, h1] = &mut hidden;
+    let mut expected = [[0i8; MAX_ROWS]; 2];
+    let [e0, e1] = &mut expected;
+    kernel::first_pair_relu(&channels, goals, (&mult0, &shift0), [h0, h1])
+        && kernel::dense2_relu_i8(next, [&hidden[0], &hidden[1]], [&mut e0[..rows], &mut e1[..rows]])
+        && got == expected
+}
+
 #[entry]
 fn main() -> ! {
     assert!(kernel::BACKEND == kernel::Backend::ArmDsp, "built without the arm-dsp kernel");
@@ -115,6 +264,49 @@ fn main() -> ! {
         if !check(&w[1..1 + n * m], n, x, [&acc[0][..m], &acc[1][..m]]) {
             bad += 1;
             hprintln!("mismatch n={} m={}", n, m);
+        }
+    }
+    for rows in 3..=MAX_ROWS {
+        for offset in 0..4 {
+            cases += 1;
+            if !check_fused(&mut rng, &w[offset..], rows) {
+                bad += 1;
+                hprintln!("fused mismatch rows={} offset={}", rows, offset);
+            }
+        }
+    }
+    for outputs in 1..=MAX_ROWS {
+        for offset in 0..4 {
+            cases += 1;
+            if !check_first_pair(&mut rng, outputs, offset) {
+                bad += 1;
+                hprintln!("layer-0 pair mismatch outputs={} offset={}", outputs, offset);
+            }
+        }
+    }
+    for len in 0..=40 {
+        for offset in 0..4 {
+            cases += 1;
+            rng.fill_i8(&mut xs[0][..len + 3]);
+            let (w, x) = (&w[offset..offset + len], &xs[0][3 - offset..3 - offset + len + offset % 2]);
+            if kernel::dot_i8(w, x) != portable::dot_i8(w, x) {
+                bad += 1;
+                hprintln!("dot mismatch len={} offset={}", len, offset);
+            }
+        }
+    }
+    for rows in 3..=MAX_ROWS {
+        cases += 1;
+        if !check_layers(&mut rng, &w[rows % 4..], rows) {
+            bad += 1;
+            hprintln!("layers 0 and 1 mismatch rows={}", rows);
+        }
+    }
+    for blocks in 0..=17 {
+        cases += 1;
+        if !check_min_dist2(&mut rng, blocks) {
+            bad += 1;
+            hprintln!("hazard scan mismatch blocks={}", blocks);
         }
     }
     hprintln!("kernel check: {} cases, {} mismatches", cases, bad);

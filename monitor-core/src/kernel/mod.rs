@@ -29,8 +29,9 @@
 //! A binary built with AVX2 enabled faults with an illegal instruction on a CPU
 //! without AVX2: that is the contract of `target-feature`.
 //!
-//! [`dot_i8`] is always the portable kernel: the monitor calls it on the short
-//! rows of layer 0 only.
+//! [`dot_i8`] is the portable kernel, or with [`Backend::ArmDsp`] four
+//! products per two `smlad`: the monitor calls it on the short rows of
+//! layer 0 only.
 
 #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
 mod arm;
@@ -38,7 +39,24 @@ pub mod portable;
 #[cfg(all(feature = "simd", target_arch = "x86_64", target_feature = "avx2"))]
 mod x86;
 
-pub use portable::dot_i8;
+/// `Σ w[i] · x[i]`, where each byte of `w` is an `i8` bit pattern; extra
+/// elements of the longer slice are ignored, and each addition wraps. Equal
+/// to [`portable::dot_i8`] bit for bit; with [`Backend::ArmDsp`], four
+/// columns per two `sxtb16` of each operand and two `smlad`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::dot_i8;
+/// // The weight byte 0xFF is -1.
+/// assert_eq!(dot_i8(&[2, 0xFF, 3, 1, 1], &[10, 20, -1, 4, 5]), 2 * 10 - 20 - 3 + 4 + 5);
+/// ```
+#[inline]
+pub fn dot_i8(w: &[u8], x: &[i8]) -> i32 {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::dot_i8(w, x);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    portable::dot_i8(w, x)
+}
 
 /// An implementation of [`matvec_i8`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -148,4 +166,185 @@ pub fn pair_mac(acc: i32, weights: u32, goal: u32) -> i32 {
     return arm::pair_mac(acc, weights, goal);
     #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
     portable::pair_mac(acc, weights, goal)
+}
+
+/// A hidden layer as [`dense2_relu_i8`] reads it: little-endian bytes, as
+/// the model stores them.
+#[derive(Debug, Clone, Copy)]
+pub struct DenseRelu<'a> {
+    /// Row-major `rows × columns` int8 weights.
+    pub weights: &'a [u8],
+    /// The row width `n`.
+    pub columns: usize,
+    /// `rows` little-endian `i32` biases.
+    pub bias: &'a [u8],
+    /// `rows` little-endian `i32` fixed-point multipliers.
+    pub multiplier: &'a [u8],
+    /// `rows` right shifts; the row count is their count.
+    pub shift: &'a [u8],
+}
+
+/// A whole hidden layer for two inputs at once, if this build has a fused
+/// kernel for its shape: `out[k][o] = relu_requantize(bias[o] + Σ_i
+/// w[o·columns + i] · x[k][i], multiplier[o], shift[o])` for both inputs `k` and
+/// every row `o`, bit for bit, and `true`. Otherwise it writes nothing and
+/// returns `false`, and the caller takes [`matvec2_i8`] and the
+/// requantization apart.
+///
+/// With [`Backend::ArmDsp`] the fused kernel serves layers 64 columns wide
+/// whose shifts are all on the 32-bit path of
+/// [`relu_requantize`](crate::requant::relu_requantize) (`33..=62`), as the
+/// shipped models' hidden layers are: the sums start from the biases and
+/// leave the registers only as activations, with three rows per pass over
+/// the inputs. Every other build returns `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::{DenseRelu, dense2_relu_i8};
+/// let (weights, bias, multiplier) = ([1; 192], [0; 12], [0, 0, 0, 64].repeat(3));
+/// let layer = DenseRelu { weights: &weights, columns: 64, bias: &bias, multiplier: &multiplier, shift: &[40; 3] };
+/// let (mut a, mut b) = ([0i8; 3], [0i8; 3]);
+/// let fused = dense2_relu_i8(layer, [&[1; 64], &[2; 64]], [&mut a, &mut b]);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn dense2_relu_i8(layer: DenseRelu<'_>, x: [&[i8]; 2], out: [&mut [i8]; 2]) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::dense2_relu(layer, x, out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (layer, x, out);
+        false
+    }
+}
+
+/// Layer 0 of two evaluations from its shared part, straight into the
+/// activations, if this build has a fused kernel for it: `out[k][o] =
+/// relu_requantize(pair_mac(channels[o][0], channels[o][1], goals[k]),
+/// multiplier[o], shift[o])` for both packed goal inputs `k` and every
+/// output `o < channels.len()`, bit for bit, and `true`. `channels[o]` holds
+/// the shared sum's bits and the packed goal weights
+/// ([`crate::Partial`]); `multiplier` the little-endian `i32` multipliers.
+/// Otherwise it writes nothing and returns `false`.
+///
+/// With [`Backend::ArmDsp`] the kernel serves layers whose shifts are all
+/// on the 32-bit path of [`relu_requantize`](crate::requant::relu_requantize)
+/// (`33..=62`): one `asm!` loop, per output one `ldrd` of the shared words,
+/// two `smlad` and the requantization of both sums in registers. Every
+/// other build returns `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::first_pair_relu;
+/// let mut out = ([0i8; 1], [0i8; 1]);
+/// let fused = first_pair_relu(&[[5, 1]], [2, 3], (&[0, 0, 0, 64], &[40]), [&mut out.0, &mut out.1]);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn first_pair_relu(
+    channels: &[[u32; 2]],
+    goals: [u32; 2],
+    (multiplier, shift): (&[u8], &[u8]),
+    out: [&mut [i8]; 2],
+) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::first_pair_relu(channels, goals, (multiplier, shift), out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (channels, goals, multiplier, shift, out);
+        false
+    }
+}
+
+/// Points per block of [`min_dist2_blocks`].
+#[cfg(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf"))]
+pub use arm::DIST_BLOCK;
+
+/// `min(m, dist2(h, p))` over every point `h` of `blocks`, with
+/// [`crate::geometry::dist2`]'s order and roundings, `m` when there is
+/// none: the hazard scan's inner loop on Cortex-M4F (FPv4-SP, which has no
+/// `vmin`), one `vldm` per eight points. The minimum of non-NaN values
+/// other than `-0` is one value whatever the order, so the bits equal a
+/// sequential scan. Only in `arm-dsp` builds for `eabihf` targets, which
+/// have the FPU.
+#[cfg(all(feature = "arm-dsp", target_arch = "arm", target_abi = "eabihf"))]
+#[inline]
+pub fn min_dist2_blocks(blocks: &[[crate::Point; DIST_BLOCK]], p: &crate::Point, m: f32) -> f32 {
+    arm::min_dist2_blocks(blocks, p, m)
+}
+
+/// [`dense2_relu_i8`] for one input: `out[o] = relu_requantize(bias[o] +
+/// Σ_i w[o·columns + i] · x[i], multiplier[o], shift[o])` for every row `o`,
+/// bit for bit, and `true`, if this build has a fused kernel for the
+/// layer's shape; otherwise nothing written and `false`.
+///
+/// With [`Backend::ArmDsp`]: the shape of [`dense2_relu_i8`] with at least
+/// six rows, six rows per pass over the input. Every other build returns
+/// `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::{DenseRelu, dense_relu_i8};
+/// let (weights, bias, multiplier) = ([1; 384], [0; 24], [0, 0, 0, 64].repeat(6));
+/// let layer = DenseRelu { weights: &weights, columns: 64, bias: &bias, multiplier: &multiplier, shift: &[40; 6] };
+/// let mut out = [0i8; 6];
+/// let fused = dense_relu_i8(layer, &[1; 64], &mut out);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn dense_relu_i8(layer: DenseRelu<'_>, x: &[i8], out: &mut [i8]) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::dense_relu(layer, x, out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (layer, x, out);
+        false
+    }
+}
+
+/// Layer 0 of two evaluations as [`first_pair_relu`] reads it: the shared
+/// part, the two packed goal inputs and the layer's requantization.
+#[derive(Debug, Clone, Copy)]
+pub struct FirstRelu<'a> {
+    /// Per output, the shared sum's bits and the packed goal weights.
+    pub channels: &'a [[u32; 2]],
+    /// The two packed goal inputs.
+    pub goals: [u32; 2],
+    /// Little-endian `i32` multipliers, one per output.
+    pub multiplier: &'a [u8],
+    /// Shifts, one per output.
+    pub shift: &'a [u8],
+}
+
+/// Layer 0 ([`first_pair_relu`]) and the hidden layer after it
+/// ([`dense2_relu_i8`]) of two evaluations in one call, if this build has a
+/// fused kernel for both: then `out` holds the second layer's activations,
+/// bit for bit those of the two calls, and the result is `true`; otherwise
+/// nothing is written and it is `false`.
+///
+/// With [`Backend::ArmDsp`], for a layer 0 of 64 outputs and a next layer
+/// that [`dense2_relu_i8`] fuses: layer 0's activations go straight into the
+/// widened, interleaved pairs the next layer's loop loads, so neither the
+/// int8 activations nor their widening exist. Every other build returns
+/// `false`.
+///
+/// # Examples
+/// ```
+/// use monitor_core::kernel::{DenseRelu, FirstRelu, pair_layers_relu};
+/// let first = FirstRelu { channels: &[[0, 0]; 64], goals: [0, 0], multiplier: &[64; 256], shift: &[40; 64] };
+/// let (weights, bias, multiplier) = ([1; 192], [0; 12], [0, 0, 0, 64].repeat(3));
+/// let next = DenseRelu { weights: &weights, columns: 64, bias: &bias, multiplier: &multiplier, shift: &[40; 3] };
+/// let (mut a, mut b) = ([0i8; 3], [0i8; 3]);
+/// let fused = pair_layers_relu(first, next, [&mut a, &mut b]);
+/// assert_eq!(fused, cfg!(all(feature = "arm-dsp", target_arch = "arm")));
+/// ```
+#[inline]
+pub fn pair_layers_relu(first: FirstRelu<'_>, next: DenseRelu<'_>, out: [&mut [i8]; 2]) -> bool {
+    #[cfg(all(feature = "arm-dsp", target_arch = "arm"))]
+    return arm::pair_layers_relu(first, next, out);
+    #[cfg(not(all(feature = "arm-dsp", target_arch = "arm")))]
+    {
+        let _ = (first, next, out);
+        false
+    }
 }
