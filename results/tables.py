@@ -105,19 +105,31 @@ def measure(path):
     return n, count("collision") / n, count("reached") / n, mean, std, count("plan_failed")
 
 
-def cell(ours, paper):
+def cell(ours, paper, method):
     if ours is None:
-        return f"not run ({paper})" if paper is not None else "not run"
+        missing = "another issue" if method in ("CPO", "H-CPO") else "not run"
+        return f"{missing} ({paper})"
     return f"**{ours:.2f}** ({paper})" if paper is not None else f"**{ours:.2f}**"
 
 
-def steps_cell(m, paper):
+def steps_cell(m, paper, method):
     p = "-" if paper is None else f"{paper:.1f}"
     if m is None:
-        return f"not run ({p})"
+        return f"{'another issue' if method in ('CPO', 'H-CPO') else 'not run'} ({p})"
     if m[3] is None:
         return f"**-** ({p})"
     return f"**{m[3]:.1f} ± {m[4]:.1f}** ({p})"
+
+
+def targets(rows):
+    """The H-Lyapunov targets of the evaluation, met or missed cell by cell."""
+    ours = [r for r in rows if r[3] == "H-Lyapunov"]
+    unsafe = [f"{r[1]} L{r[0]} {r[2]}" for r in ours if r[5] > 0]
+    short = [f"{r[1]} L{r[0]} {r[2]} ({r[6]:.2f})" for r in ours if r[6] < 0.95]
+    return ["**H-Lyapunov targets.** Safety violation 0.00 on every cell run: "
+            + ("met." if not unsafe else "missed on " + ", ".join(unsafe) + "."),
+            "Reach rate at least 0.95: " + ("met." if not short else "missed on " + ", ".join(short)
+            + "; `results/point-shipped.md`, `results/car-shipped.md` and `results/e2e.md` say why."), ""]
 
 
 def header(title):
@@ -148,16 +160,16 @@ def main():
                 run = "noise" if noise else "clean"
                 lead = f"| {level} | {robot} | {run} | "
                 plan = " / ".join(str(m[5]) if m else "-" for m in (ms[2], ms[4]))
-                sv = [cell(m and m[1], p) for m, p in zip(ms, PAPER_SV[level, robot])]
-                rr = [cell(m and m[2], p) for m, p in zip(ms, PAPER_RR[level, robot])]
+                sv = [cell(m and m[1], p, name) for m, p, name in zip(ms, PAPER_SV[level, robot], METHODS)]
+                rr = [cell(m and m[2], p, name) for m, p, name in zip(ms, PAPER_RR[level, robot], METHODS)]
                 sv_lines.append(lead + " | ".join(sv) + f" | {plan} |")
                 rr_lines.append(lead + " | ".join(rr) + f" | {plan} |")
                 if not noise:
                     t2.append(f"| {level} | {robot} | " + " | ".join(
-                        steps_cell(m, p) for m, p in zip(ms, PAPER_STEPS[level, robot])) + " |")
+                        steps_cell(m, p, name) for m, p, name in zip(ms, PAPER_STEPS[level, robot], METHODS)) + " |")
                 rows += [[level, robot, run, method, *m] for method, m in zip(METHODS, ms) if m]
     with open(os.path.join(HERE, "table1.md"), "w") as f:
-        f.write("\n".join(intro + sv_lines + [""] + rr_lines) + "\n")
+        f.write("\n".join(intro + targets(rows) + sv_lines + [""] + rr_lines) + "\n")
     with open(os.path.join(HERE, "table2.md"), "w") as f:
         f.write("\n".join(t2) + "\n")
     with open(os.path.join(HERE, "table1.csv"), "w", newline="") as f:
