@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""Tables I and II of the paper from the per-episode CSVs of this folder.
+"""Tables I, II and III of the paper from the CSVs of this folder.
 
     python3 results/tables.py            # writes results/table1.{md,csv}, table2.md, table3.md
 
 Reads, for each robot and level L, the closed-loop CSVs that `results/tables.sh` writes:
   H-Lyapunov  results/{sweeping-analytic,point-shipped,car-shipped}-lL.csv (sim-harness eval)
   E2E, H-E2E  results/e2e/<robot>-{e2e,h-e2e}-lL.csv (host-trainer baseline)
-and the same with `-noise` before `.csv` for the runs with sensor noise. A cell without its CSV
+and the same with `-noise` before `.csv` for the runs with sensor noise; Table III from
+results/table3.csv. A cell without its CSV
 says "not run". Planner failures count as episodes that neither collide nor reach.
 """
 import csv

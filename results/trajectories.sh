@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Fig. 1-style pictures, one episode per robot and level: the first seed that reached the goal
+# Fig. 1-style pictures, one episode per level for the sweeping and point robots (the car
+# reaches no goal, results/car-shipped.md): the first seed that reached the goal
 # in the Table I run (results/tables.sh), traced and drawn by sim-harness.
 #
 #   bash results/trajectories.sh      writes results/fig1-<robot>-l<L>.png

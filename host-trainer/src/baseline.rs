@@ -23,8 +23,12 @@ impl MlpPolicy {
         if model.policy.inputs() != want {
             return Err(TrainError::Invalid {
                 name: "model",
-                value: format!("a policy of {} inputs", model.policy.inputs()),
-                why: "the baselines observe the robot and its 8 nearest hazards: train it with [hazards]",
+                value: format!(
+                    "a policy of {} inputs, not the {want} of the robot and its {} nearest hazards",
+                    model.policy.inputs(),
+                    baseline::NEAREST_HAZARDS
+                ),
+                why: "the baselines observe the hazards: train the controller with [hazards]",
             });
         }
         Ok(MlpPolicy(model.policy.clone()))

@@ -64,8 +64,8 @@ impl GoalConfig {
 }
 
 /// Training among hazards, for the E2E baseline: every episode runs in a fresh seeded map of
-/// `level`, from its start to its goal, and the observation carries the nearest hazards
-/// (`sim_harness::baseline::observe`).
+/// `level`, from a free start to a free goal drawn around it (`crate::env`), and the
+/// observation carries the nearest hazards (`sim_harness::baseline::observe`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HazardTask {
@@ -77,6 +77,14 @@ pub struct HazardTask {
     /// A collision ends the episode, as in the evaluation (terminal: no bootstrapping); the
     /// authors' runs go on through the hazard.
     pub collision_ends: bool,
+}
+
+impl HazardTask {
+    /// The map level; a number outside 1–3, which [`TrainConfig::validate`] rejects, is clamped.
+    pub fn level(&self) -> sim_harness::map::Level {
+        let n = self.level.clamp(1, 3);
+        sim_harness::map::Level::new(n).unwrap_or(sim_harness::map::Level::ONE)
+    }
 }
 
 /// Every setting of one training run.

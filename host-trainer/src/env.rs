@@ -26,7 +26,7 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use sim_harness::baseline;
-use sim_harness::map::{Level, Map};
+use sim_harness::map::Map;
 use sim_harness::robot::{Robot, RobotKind, make_robot};
 
 use crate::config::{GoalConfig, HazardTask, TrainConfig};
@@ -95,7 +95,7 @@ impl EnvSettings {
     }
 }
 
-/// One robot chasing goals on an empty floor.
+/// One robot chasing goals, on an empty floor or, with a hazard task, among hazards.
 #[derive(Debug, Clone)]
 pub struct GoalEnv {
     robot: Box<dyn Robot>,
@@ -167,17 +167,35 @@ impl GoalEnv {
     }
 
     /// Puts the robot at rest at the origin with a random heading and draws a goal; with a
-    /// hazard task, draws a map and puts the robot at its start, the goal at its goal.
+    /// hazard task, draws a map, a free start and a free goal around it (module docs).
+    ///
+    /// A goal that leaves the map or nears a hazard is redrawn, so with a hazard task far
+    /// goals are rarer than the goal distribution says. After 1000 misses the map is redrawn;
+    /// after 100 maps the episode runs from the map's own start to its goal, which are free by
+    /// construction (a goal range that no map can hold).
     pub fn reset(&mut self, rng: &mut dyn RngCore) -> Vec<f64> {
         let Some(task) = self.settings.hazards else {
             self.robot.reset(rng, [0.0, 0.0]);
             return self.retarget(rng);
         };
-        let map = draw_map(self.robot.kind(), task, rng);
-        let start = free_point(&map, rng, |rng| map.bounds().lerp(rng.random(), rng.random()));
-        self.robot.reset(rng, start);
         let sampler = GoalSampler { config: self.settings.goals };
-        self.goal = free_point(&map, rng, |rng| sampler.sample(rng, start));
+        let mut map = draw_map(self.robot.kind(), task, rng);
+        let mut episode = None;
+        for _ in 0..100 {
+            let uniform = |rng: &mut dyn RngCore| map.bounds().lerp(rng.random(), rng.random());
+            if let Some(start) = free_point(&map, rng, uniform) {
+                self.robot.reset(rng, start);
+                episode = free_point(&map, rng, |rng| sampler.sample(rng, start));
+            }
+            if episode.is_some() {
+                break;
+            }
+            map = draw_map(self.robot.kind(), task, rng);
+        }
+        self.goal = episode.unwrap_or_else(|| {
+            self.robot.reset(rng, map.start());
+            map.goal()
+        });
         self.map = Some(map);
         self.steps = 0;
         self.observation()
@@ -254,32 +272,24 @@ impl GoalEnv {
 /// # Panics
 /// If 100 draws in a row fail, which the reference maps' keepouts rule out.
 fn draw_map(kind: RobotKind, task: HazardTask, rng: &mut dyn RngCore) -> Map {
-    let level = Level::new(task.level).expect("validated by TrainConfig::validate");
     (0..100)
-        .find_map(|_| Map::generate(kind, level, rng.next_u64() | 1 << 63).ok())
+        .find_map(|_| Map::generate(kind, task.level(), rng.next_u64() | 1 << 63).ok())
         .expect("a reference map generates within 100 seeds")
         .map
 }
 
-/// The first of `draw`'s points that lies in `map` and clears every hazard by the robot's and
-/// the hazard's radius (the planner's clearance); the last draw after 1000 misses.
+/// The first of 1001 of `draw`'s points that lies in `map` and clears every hazard by the
+/// robot's and the hazard's radius (the planner's clearance).
 fn free_point(
     map: &Map,
     rng: &mut dyn RngCore,
     mut draw: impl FnMut(&mut dyn RngCore) -> [f64; 2],
-) -> [f64; 2] {
+) -> Option<[f64; 2]> {
     let clearance = map.robot().geometry().robot_radius + map.hazard_radius();
-    let free = |p: [f64; 2]| {
-        map.bounds().contains(p) && map.nearest_hazard(p).is_none_or(|(_, d)| d > clearance)
+    let free = |p: &[f64; 2]| {
+        map.bounds().contains(*p) && map.nearest_hazard(*p).is_none_or(|(_, d)| d > clearance)
     };
-    let mut p = draw(rng);
-    for _ in 0..1000 {
-        if free(p) {
-            break;
-        }
-        p = draw(rng);
-    }
-    p
+    (0..=1000).map(|_| draw(rng)).find(free)
 }
 
 /// One environment's share of a batch step: environment, stream, observation, running return
@@ -401,6 +411,7 @@ impl EnvBatch {
 mod tests {
     use super::*;
     use crate::config::Algo;
+    use sim_harness::map::Level;
 
     fn settings(kind: RobotKind) -> EnvSettings {
         EnvSettings::from_config(&TrainConfig::defaults(kind, Algo::Colearn))
@@ -494,13 +505,19 @@ mod tests {
     fn hazard_task_draws_a_fresh_free_map_each_episode() {
         let mut env = GoalEnv::new(RobotKind::Sweeping, hazard_settings(true));
         let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let a = env.reset(&mut rng);
-        let b = env.reset(&mut rng);
-        assert_ne!(a[2..], b[2..], "another map");
+        let evaluation: Vec<Vec<[f64; 2]>> = (0..100)
+            .map(|s| {
+                Map::generate(RobotKind::Sweeping, Level::ONE, s).unwrap().map.hazards().to_vec()
+            })
+            .collect();
+        let mut seen: Vec<Vec<[f64; 2]>> = Vec::new();
         let clearance = 0.1 + 0.15;
         for _ in 0..50 {
             env.reset(&mut rng);
             let map = env.map.as_ref().expect("a map");
+            let hazards = map.hazards().to_vec();
+            assert!(!seen.contains(&hazards) && !evaluation.contains(&hazards), "a fresh map");
+            seen.push(hazards);
             for p in [env.robot.position(), env.goal] {
                 assert!(map.bounds().contains(p));
                 assert!(map.nearest_hazard(p).is_some_and(|(_, d)| d > clearance), "{p:?}");

@@ -31,13 +31,13 @@ pub(crate) struct BaselineArgs {
     seed: u64,
     /// Preferred planner clearance for h-e2e, metres (default: the one the monitor's
     /// evaluation uses, so both follow the same paths).
-    #[arg(long)]
+    #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
     planner_margin: Option<f64>,
     /// Standard deviation of the position reading, metres.
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     position_noise: f64,
     /// Standard deviation of every other sensor reading.
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     sensor_noise: f64,
     /// Per-episode results.
     #[arg(long)]
