@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{Agent, UpdateStats};
@@ -128,11 +129,7 @@ impl Trainer {
     /// # Errors
     /// [`TrainError::Checkpoint`] or [`TrainError::Io`] naming the file.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let bytes = postcard::to_stdvec(self)
-            .map_err(|source| TrainError::Checkpoint { path: path.into(), source })?;
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, bytes).map_err(|e| TrainError::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))
+        save_checkpoint(self, path)
     }
 
     /// Reads a checkpoint. The episodes in flight when it was written are not in it: the
@@ -141,17 +138,12 @@ impl Trainer {
     /// # Errors
     /// [`TrainError::Io`] or [`TrainError::Checkpoint`] naming the file.
     pub fn load(path: &Path) -> Result<Trainer> {
-        let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
-        postcard::from_bytes(&bytes)
-            .map_err(|source| TrainError::Checkpoint { path: path.into(), source })
+        load_checkpoint(path)
     }
 
     fn envs(&mut self) -> &mut EnvBatch {
-        let c = &self.config;
-        let seed = c.seed ^ (self.env_steps as u64).rotate_left(32);
-        self.envs.get_or_insert_with(|| {
-            EnvBatch::new(c.robot, EnvSettings::from_config(c), c.num_envs, seed)
-        })
+        let (c, steps) = (&self.config, self.env_steps);
+        self.envs.get_or_insert_with(|| env_batch(c, steps))
     }
 
     /// Trains until `config.steps` environment steps, logging to `log` and checkpointing to
@@ -311,6 +303,36 @@ impl Trainer {
             wall_s: self.elapsed_before + wall,
         }
     }
+}
+
+/// Writes `value` (postcard) to `path` through a temporary file, so a crash mid-write leaves
+/// the previous checkpoint whole.
+///
+/// # Errors
+/// [`TrainError::Checkpoint`] or [`TrainError::Io`] naming the file.
+pub(crate) fn save_checkpoint<T: Serialize>(value: &T, path: &Path) -> Result<()> {
+    let bytes = postcard::to_stdvec(value)
+        .map_err(|source| TrainError::Checkpoint { path: path.into(), source })?;
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| TrainError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))
+}
+
+/// Reads what [`save_checkpoint`] wrote.
+///
+/// # Errors
+/// [`TrainError::Io`] or [`TrainError::Checkpoint`] naming the file.
+pub(crate) fn load_checkpoint<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
+    postcard::from_bytes(&bytes)
+        .map_err(|source| TrainError::Checkpoint { path: path.into(), source })
+}
+
+/// The environments of a run at `env_steps`, from a stream seeded by the seed and the step
+/// count (a resumed run restarts its episodes at rest).
+pub(crate) fn env_batch(c: &TrainConfig, env_steps: usize) -> EnvBatch {
+    let seed = c.seed ^ (env_steps as u64).rotate_left(32);
+    EnvBatch::new(c.robot, EnvSettings::from_config(c), c.num_envs, seed)
 }
 
 /// Keeps the last 50 finished episodes.

@@ -18,12 +18,12 @@ use super::agent::{PpoAgent, PpoStats};
 use super::rollout::Rollout;
 use crate::config::TrainConfig;
 use crate::env::{BatchStep, EnvBatch, EnvSettings, GoalEnv};
-use crate::error::{Result, TrainError};
+use crate::error::Result;
 use crate::evaluate::{reach_rate, stack, unstack};
 use crate::log::{LogRow, MetricLog};
 use crate::nn::Matrix;
 use crate::norm::ObsNorm;
-use crate::train::{EVAL_EPISODES, push_recent};
+use crate::train::{EVAL_EPISODES, env_batch, load_checkpoint, push_recent, save_checkpoint};
 
 /// Everything a PPO run needs to continue where it stopped.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -112,11 +112,7 @@ impl PpoTrainer {
     /// # Errors
     /// [`TrainError::Checkpoint`] or [`TrainError::Io`] naming the file.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let bytes = postcard::to_stdvec(self)
-            .map_err(|source| TrainError::Checkpoint { path: path.into(), source })?;
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, bytes).map_err(|e| TrainError::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))
+        save_checkpoint(self, path)
     }
 
     /// Reads a checkpoint. The partial rollout in it is kept, but its traces end at its last
@@ -125,19 +121,14 @@ impl PpoTrainer {
     /// # Errors
     /// [`TrainError::Io`] or [`TrainError::Checkpoint`] naming the file.
     pub fn load(path: &Path) -> Result<PpoTrainer> {
-        let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
-        let mut t: PpoTrainer = postcard::from_bytes(&bytes)
-            .map_err(|source| TrainError::Checkpoint { path: path.into(), source })?;
+        let mut t: PpoTrainer = load_checkpoint(path)?;
         t.rollout.cut_last_tick();
         Ok(t)
     }
 
     fn envs(&mut self) -> &mut EnvBatch {
-        let c = &self.config;
-        let seed = c.seed ^ (self.env_steps as u64).rotate_left(32);
-        self.envs.get_or_insert_with(|| {
-            EnvBatch::new(c.robot, EnvSettings::from_config(c), c.num_envs, seed)
-        })
+        let (c, steps) = (&self.config, self.env_steps);
+        self.envs.get_or_insert_with(|| env_batch(c, steps))
     }
 
     /// Trains until `config.steps` environment steps, as [`crate::train::Trainer::run`] does.
