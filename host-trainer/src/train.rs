@@ -157,12 +157,9 @@ impl Trainer {
         checkpoint: Option<&Path>,
         progress: &mut dyn FnMut(usize, &str),
     ) -> Result<()> {
-        let start = Instant::now();
+        let mut cadence = Cadence::new(self.env_steps, &self.config);
         let mut acc = Accum::default();
-        let (mut last_log_steps, mut last_log_time) = (self.env_steps, 0.0f64);
         let mut updates_since = 0usize;
-        let mut next_ckpt = self.next_multiple(self.config.checkpoint_every);
-        let mut next_log = self.next_multiple(self.config.log_every);
         if self.env_steps == 0 {
             let row = self.log_row(&acc, 0.0, 0.0, 0.0);
             log.write(&row)?;
@@ -170,11 +167,9 @@ impl Trainer {
         while self.env_steps < self.config.steps {
             let k = self.tick(&mut acc);
             updates_since += k;
-            if self.env_steps >= next_log {
-                let now = start.elapsed().as_secs_f64();
-                let dt = (now - last_log_time).max(1e-9);
-                let sps = (self.env_steps - last_log_steps) as f64 / dt;
-                let row = self.log_row(&acc, sps, updates_since as f64 / dt, now);
+            if let Some(due) = cadence.log_due(self.env_steps) {
+                let row =
+                    self.log_row(&acc, due.steps_per_s, updates_since as f64 / due.dt, due.now);
                 log.write(&row)?;
                 progress(
                     self.env_steps,
@@ -183,30 +178,21 @@ impl Trainer {
                         row.eval_return, row.eval_reach, row.lyap_satisfied
                     ),
                 );
-                (acc, last_log_steps, last_log_time, updates_since) =
-                    (Accum::default(), self.env_steps, now, 0);
-                next_log += self.config.log_every;
+                (acc, updates_since) = (Accum::default(), 0);
             } else {
                 progress(self.env_steps, "");
             }
-            if let (Some(path), true) =
-                (checkpoint, self.config.checkpoint_every > 0 && self.env_steps >= next_ckpt)
-            {
-                self.elapsed_before += start.elapsed().as_secs_f64();
+            if let (Some(path), true) = (checkpoint, cadence.checkpoint_due(self.env_steps)) {
+                self.elapsed_before += cadence.elapsed();
                 self.save(path)?;
-                self.elapsed_before -= start.elapsed().as_secs_f64();
-                next_ckpt += self.config.checkpoint_every;
+                self.elapsed_before -= cadence.elapsed();
             }
         }
-        self.elapsed_before += start.elapsed().as_secs_f64();
+        self.elapsed_before += cadence.elapsed();
         if let Some(path) = checkpoint {
             self.save(path)?;
         }
         Ok(())
-    }
-
-    fn next_multiple(&self, every: usize) -> usize {
-        self.env_steps.checked_div(every).map_or(usize::MAX, |k| (k + 1) * every)
     }
 
     /// One tick: actions, then environment steps alongside updates. Returns the updates done.
@@ -302,6 +288,67 @@ impl Trainer {
             updates_per_s: ups,
             wall_s: self.elapsed_before + wall,
         }
+    }
+}
+
+/// When a training loop writes a log row and a checkpoint: every `log_every` and
+/// `checkpoint_every` environment steps (0: never), counted from step 0 also in a resumed run.
+pub(crate) struct Cadence {
+    start: Instant,
+    every: (usize, usize),
+    next: (usize, usize),
+    /// Environment steps and wall seconds at the last log row.
+    last: (usize, f64),
+}
+
+/// A log row that is due, with the wall clock since the previous one.
+pub(crate) struct LogDue {
+    /// Wall seconds since the loop started.
+    pub now: f64,
+    /// Wall seconds since the previous row (never 0).
+    pub dt: f64,
+    /// Environment steps per second since the previous row.
+    pub steps_per_s: f64,
+}
+
+impl Cadence {
+    /// The cadence of `config` for a loop that starts at `env_steps`.
+    pub(crate) fn new(env_steps: usize, config: &TrainConfig) -> Cadence {
+        let every = (config.log_every, config.checkpoint_every);
+        let next = |k: usize| env_steps.checked_div(k).map_or(usize::MAX, |q| (q + 1) * k);
+        Cadence {
+            start: Instant::now(),
+            every,
+            next: (next(every.0), next(every.1)),
+            last: (env_steps, 0.0),
+        }
+    }
+
+    /// Wall seconds since the loop started.
+    pub(crate) fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// The log row due at `env_steps`, if one is; the next is measured from it.
+    pub(crate) fn log_due(&mut self, env_steps: usize) -> Option<LogDue> {
+        if env_steps < self.next.0 {
+            return None;
+        }
+        let now = self.elapsed();
+        let dt = (now - self.last.1).max(1e-9);
+        let steps_per_s = (env_steps - self.last.0) as f64 / dt;
+        self.last = (env_steps, now);
+        self.next.0 += self.every.0;
+        Some(LogDue { now, dt, steps_per_s })
+    }
+
+    /// Whether a checkpoint is due at `env_steps`.
+    pub(crate) fn checkpoint_due(&mut self, env_steps: usize) -> bool {
+        let due = env_steps >= self.next.1;
+        if due {
+            self.next.1 += self.every.1;
+        }
+        due
     }
 }
 

@@ -8,7 +8,6 @@
 
 use std::collections::VecDeque;
 use std::path::Path;
-use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,7 +22,9 @@ use crate::evaluate::{reach_rate, stack, unstack};
 use crate::log::{LogRow, MetricLog};
 use crate::nn::Matrix;
 use crate::norm::ObsNorm;
-use crate::train::{EVAL_EPISODES, env_batch, load_checkpoint, push_recent, save_checkpoint};
+use crate::train::{
+    Cadence, EVAL_EPISODES, env_batch, load_checkpoint, push_recent, save_checkpoint,
+};
 
 /// Everything a PPO run needs to continue where it stopped.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -141,12 +142,8 @@ impl PpoTrainer {
         checkpoint: Option<&Path>,
         progress: &mut dyn FnMut(usize, &str),
     ) -> Result<()> {
-        let start = Instant::now();
+        let mut cadence = Cadence::new(self.env_steps, &self.config);
         let mut acc = Accum::default();
-        let (mut last_steps, mut last_time) = (self.env_steps, 0.0f64);
-        let every = |k: usize| self.env_steps.checked_div(k).map_or(usize::MAX, |q| (q + 1) * k);
-        let (mut next_log, mut next_ckpt) =
-            (every(self.config.log_every), every(self.config.checkpoint_every));
         if self.env_steps == 0 {
             log.write(&self.log_row(&acc, (0.0, 0.0), 0.0))?;
         }
@@ -155,27 +152,21 @@ impl PpoTrainer {
                 acc.add(&s);
             }
             let mut msg = String::new();
-            if self.env_steps >= next_log {
-                let now = start.elapsed().as_secs_f64();
-                let dt = (now - last_time).max(1e-9);
-                let sps = (self.env_steps - last_steps) as f64 / dt;
-                let row = self.log_row(&acc, (sps, acc.minibatches as f64 / dt), now);
+            if let Some(due) = cadence.log_due(self.env_steps) {
+                let rates = (due.steps_per_s, acc.minibatches as f64 / due.dt);
+                let row = self.log_row(&acc, rates, due.now);
                 log.write(&row)?;
                 msg = format!("return {:.1} reach {:.2}", row.eval_return, row.eval_reach);
-                (acc, last_steps, last_time) = (Accum::default(), self.env_steps, now);
-                next_log += self.config.log_every;
+                acc = Accum::default();
             }
             progress(self.env_steps, &msg);
-            if let (Some(path), true) =
-                (checkpoint, self.config.checkpoint_every > 0 && self.env_steps >= next_ckpt)
-            {
-                self.elapsed_before += start.elapsed().as_secs_f64();
+            if let (Some(path), true) = (checkpoint, cadence.checkpoint_due(self.env_steps)) {
+                self.elapsed_before += cadence.elapsed();
                 self.save(path)?;
-                self.elapsed_before -= start.elapsed().as_secs_f64();
-                next_ckpt += self.config.checkpoint_every;
+                self.elapsed_before -= cadence.elapsed();
             }
         }
-        self.elapsed_before += start.elapsed().as_secs_f64();
+        self.elapsed_before += cadence.elapsed();
         checkpoint.map_or(Ok(()), |path| self.save(path))
     }
 
