@@ -6,9 +6,8 @@ use host_trainer::baseline::MlpPolicy;
 use host_trainer::config::{Algo, HazardTask, TrainConfig};
 use host_trainer::evaluate::{ObsBox, stack};
 use host_trainer::train::Trainer;
-use sim_harness::baseline::{BaselineConfig, Guidance, Noise, evaluate};
+use sim_harness::baseline::{BaselineConfig, Guidance, evaluate};
 use sim_harness::map::Level;
-use sim_harness::planner::Algorithm;
 use sim_harness::robot::RobotKind;
 
 fn artifact(config: &TrainConfig) -> Artifact {
@@ -58,14 +57,7 @@ fn a_hazard_free_policy_is_refused() {
 #[test]
 fn a_hazard_policy_runs_both_baselines_reproducibly() {
     let policy = MlpPolicy::of(&artifact(&hazard_config())).unwrap();
-    let config = |guidance| BaselineConfig {
-        robot: RobotKind::Sweeping,
-        level: Level::ONE,
-        guidance,
-        algorithm: Algorithm::RrtStar,
-        planner_margin: Some(0.05),
-        noise: Noise::default(),
-    };
+    let config = |guidance| BaselineConfig::new(RobotKind::Sweeping, Level::ONE, guidance);
     for guidance in [Guidance::Goal, Guidance::Waypoints] {
         let a = evaluate(&policy, &config(guidance), 3, 0);
         assert_eq!(a, evaluate(&policy, &config(guidance), 3, 0));

@@ -75,6 +75,21 @@ pub struct BaselineConfig {
     pub noise: Noise,
 }
 
+impl BaselineConfig {
+    /// A clean run of `robot` at `level`: RRT\*, the planner margin the monitor's runs use
+    /// ([`crate::shipped::planner_margin`], so H-E2E follows the monitor's paths), no noise.
+    pub fn new(robot: RobotKind, level: Level, guidance: Guidance) -> Self {
+        Self {
+            robot,
+            level,
+            guidance,
+            algorithm: Algorithm::RrtStar,
+            planner_margin: Some(crate::shipped::planner_margin(robot)),
+            noise: Noise::default(),
+        }
+    }
+}
+
 /// Length of the observation of `robot` ([`observe`]).
 pub fn obs_dim(robot: &dyn Robot) -> usize {
     robot.obs_dim() + 2 * NEAREST_HAZARDS
@@ -238,14 +253,7 @@ mod tests {
     }
 
     fn config(guidance: Guidance) -> BaselineConfig {
-        BaselineConfig {
-            robot: RobotKind::Sweeping,
-            level: Level::ONE,
-            guidance,
-            algorithm: Algorithm::RrtStar,
-            planner_margin: Some(0.05),
-            noise: Noise::default(),
-        }
+        BaselineConfig::new(RobotKind::Sweeping, Level::ONE, guidance)
     }
 
     #[test]

@@ -9,8 +9,6 @@ use host_trainer::baseline::MlpPolicy;
 use sim_harness::baseline::{self, BaselineConfig, Guidance, Noise};
 use sim_harness::map::Level;
 use sim_harness::metrics::{Summary, write_csv};
-use sim_harness::planner::Algorithm;
-use sim_harness::shipped;
 
 #[derive(clap::Args)]
 pub(crate) struct BaselineArgs {
@@ -66,17 +64,13 @@ pub(crate) fn run(a: BaselineArgs) -> Result<()> {
     let model = Artifact::load(&a.model)?;
     let policy = MlpPolicy::of(&model).with_context(|| a.model.display().to_string())?;
     let robot = model.provenance.robot;
-    let config = BaselineConfig {
-        robot,
-        level,
-        guidance: match a.method {
-            Method::E2e => Guidance::Goal,
-            Method::HE2e => Guidance::Waypoints,
-        },
-        algorithm: Algorithm::RrtStar,
-        planner_margin: Some(a.planner_margin.unwrap_or(shipped::planner_margin(robot))),
-        noise: Noise { position: a.position_noise, sensor: a.sensor_noise },
+    let guidance = match a.method {
+        Method::E2e => Guidance::Goal,
+        Method::HE2e => Guidance::Waypoints,
     };
+    let mut config = BaselineConfig::new(robot, level, guidance);
+    config.planner_margin = a.planner_margin.or(config.planner_margin);
+    config.noise = Noise { position: a.position_noise, sensor: a.sensor_noise };
     let started = std::time::Instant::now();
     let results = baseline::evaluate(&policy, &config, a.episodes, a.seed);
     let wall = started.elapsed().as_secs_f64();
