@@ -19,7 +19,9 @@ use host_trainer::nn::{Activation, Grads, Matrix, Mlp, Tape};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const STEP: f64 = 1e-6;
+mod support;
+use support::{assert_grads_close, central_differences};
+
 const KINK_MARGIN: f64 = 1e-3;
 
 /// The network's parameters in `f64`, flattened like `Grads`: layer by
@@ -74,28 +76,6 @@ fn forward64(mlp: &Mlp, theta: &[f64], x: &[f64], rows: usize) -> (Vec<f64>, f64
 
 fn loss64(mlp: &Mlp, theta: &[f64], x: &[f64], rows: usize, g: &[f64]) -> f64 {
     forward64(mlp, theta, x, rows).0.iter().zip(g).map(|(y, g)| y * g).sum()
-}
-
-/// Central differences of `f` along every coordinate of `at`.
-fn central_differences(at: &[f64], f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
-    (0..at.len())
-        .map(|i| {
-            let (mut plus, mut minus) = (at.to_vec(), at.to_vec());
-            plus[i] += STEP;
-            minus[i] -= STEP;
-            (f(&plus) - f(&minus)) / (2.0 * STEP)
-        })
-        .collect()
-}
-
-fn assert_grads_close(what: &str, got: &[f64], fd: &[f64]) {
-    assert_eq!(got.len(), fd.len(), "{what}: lengths");
-    for (i, (g, f)) in got.iter().zip(fd).enumerate() {
-        assert!(
-            (g - f).abs() <= 1e-4 * (1.0 + f.abs()),
-            "{what}[{i}]: backward {g}, finite differences {f}"
-        );
-    }
 }
 
 fn uniform(rng: &mut ChaCha8Rng, n: usize, bound: f32) -> Vec<f32> {

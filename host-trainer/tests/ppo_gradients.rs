@@ -15,7 +15,9 @@ use host_trainer::ppo::{PolicyBatch, add_log_prob_grad, log_prob, policy_loss};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const STEP: f64 = 1e-6;
+mod support;
+use support::{assert_grads_close, central_differences};
+
 const CLIP: f64 = 0.2;
 const KINK_MARGIN: f64 = 0.02;
 
@@ -40,25 +42,6 @@ fn loss64(mean: &[f64], log_std: &[f64], s: &Samples, entropy_coef: f64) -> f64 
     }
     let h: f64 = log_std.iter().map(|l| l + 0.5 * (2.0 * std::f64::consts::PI).ln() + 0.5).sum();
     -sum / n as f64 - entropy_coef * h
-}
-
-fn central_differences(at: &[f64], f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
-    (0..at.len())
-        .map(|i| {
-            let (mut plus, mut minus) = (at.to_vec(), at.to_vec());
-            plus[i] += STEP;
-            minus[i] -= STEP;
-            (f(&plus) - f(&minus)) / (2.0 * STEP)
-        })
-        .collect()
-}
-
-fn assert_close(what: &str, got: &[f32], fd: &[f64]) {
-    assert_eq!(got.len(), fd.len(), "{what}: lengths");
-    for (i, (&g, f)) in got.iter().zip(fd).enumerate() {
-        let g = f64::from(g);
-        assert!((g - f).abs() <= 1e-4 * (1.0 + f.abs()), "{what}[{i}]: analytic {g}, fd {f}");
-    }
 }
 
 fn to64(v: &[f32]) -> Vec<f64> {
@@ -120,8 +103,16 @@ fn log_likelihood_gradient_matches_finite_differences() {
     );
     let (mut dm, mut dl) = (vec![0.0; 3], vec![0.0; 3]);
     add_log_prob_grad((&s.mean, &s.log_std, &s.action32), 1.0, &mut dm, &mut dl);
-    assert_close("d/dmean", &dm, &central_differences(&m64, |m| log_prob64(m, &l64, &s.action)));
-    assert_close("d/dlogstd", &dl, &central_differences(&l64, |l| log_prob64(&m64, l, &s.action)));
+    assert_grads_close(
+        "d/dmean",
+        &to64(&dm),
+        &central_differences(&m64, |m| log_prob64(m, &l64, &s.action)),
+    );
+    assert_grads_close(
+        "d/dlogstd",
+        &to64(&dl),
+        &central_differences(&l64, |l| log_prob64(&m64, l, &s.action)),
+    );
 }
 
 fn check_policy_loss(n: usize, ad: usize, entropy_coef: f32, seed: u64) {
@@ -134,9 +125,9 @@ fn check_policy_loss(n: usize, ad: usize, entropy_coef: f32, seed: u64) {
     let want = loss64(&m64, &l64, &s, c);
     assert!((f64::from(got.loss) - want).abs() <= 1e-5 * (1.0 + want.abs()), "loss");
     let fd_mean = central_differences(&m64, |m| loss64(m, &l64, &s, c));
-    assert_close("d/dmean", &got.d_mean.data, &fd_mean);
+    assert_grads_close("d/dmean", &to64(&got.d_mean.data), &fd_mean);
     let fd_log_std = central_differences(&l64, |l| loss64(&m64, l, &s, c));
-    assert_close("d/dlogstd", &got.d_log_std, &fd_log_std);
+    assert_grads_close("d/dlogstd", &to64(&got.d_log_std), &fd_log_std);
     assert!(got.clip_fraction > 0.0 && got.clip_fraction < 1.0, "both branches covered");
     assert!(got.d_mean.data.contains(&0.0), "a clipped sample has no gradient");
 }
