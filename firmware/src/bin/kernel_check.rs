@@ -70,6 +70,45 @@ fn check(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&[i32]; 2]) -> bool {
     single == expected[0] && got == expected
 }
 
+/// Random biases, multipliers and shifts of `rows` outputs on the 32-bit
+/// path of `relu_requantize` (shifts 33..63), biases of `32 - bias_shift` bits.
+struct Requant {
+    bias: [u8; 4 * MAX_ROWS],
+    mult: [u8; 4 * MAX_ROWS],
+    shift: [u8; MAX_ROWS],
+    rows: usize,
+}
+
+impl Requant {
+    fn random(rng: &mut Rng, rows: usize, bias_shift: u32) -> Requant {
+        let mut r = Requant {
+            bias: [0; 4 * MAX_ROWS],
+            mult: [0; 4 * MAX_ROWS],
+            shift: [0; MAX_ROWS],
+            rows,
+        };
+        for o in 0..rows {
+            let b = (rng.next() as i32) >> bias_shift;
+            let m = (1 << 30) | (rng.next() >> 2) as i32;
+            r.bias[4 * o..4 * o + 4].copy_from_slice(&b.to_le_bytes());
+            r.mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
+            r.shift[o] = 33 + (rng.next() % 30) as u8;
+        }
+        r
+    }
+
+    /// The layer of `weights`, `columns` wide, with these parameters.
+    fn layer<'a>(&'a self, weights: &'a [u8], columns: usize) -> kernel::DenseRelu<'a> {
+        kernel::DenseRelu {
+            weights,
+            columns,
+            bias: &self.bias[..4 * self.rows],
+            multiplier: &self.mult[..4 * self.rows],
+            shift: &self.shift[..self.rows],
+        }
+    }
+}
+
 /// The fused hidden layer of two inputs (`kernel::dense2_relu_i8`, 64
 /// columns, `rows` rows, at an unaligned offset in `w` when it is one), and
 /// of one (`kernel::dense_relu_i8`) from six rows on,
@@ -77,23 +116,10 @@ fn check(weights: &[u8], n: usize, x: [&[i8]; 2], acc: [&[i32]; 2]) -> bool {
 /// multipliers and shifts on the 32-bit path: `true` if equal.
 fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
     const N: usize = 64;
-    let (mut bias, mut mult, mut shift) = ([0u8; 4 * MAX_ROWS], [0u8; 4 * MAX_ROWS], [0u8; MAX_ROWS]);
     let mut x = [[0i8; N]; 2];
     x.iter_mut().for_each(|x| rng.fill_i8(x));
-    for o in 0..rows {
-        let b = (rng.next() as i32) >> 12;
-        let m = (1 << 30) | (rng.next() >> 2) as i32;
-        bias[4 * o..4 * o + 4].copy_from_slice(&b.to_le_bytes());
-        mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
-        shift[o] = 33 + (rng.next() % 30) as u8;
-    }
-    let layer = kernel::DenseRelu {
-        weights: &w[..rows * N],
-        columns: N,
-        bias: &bias[..4 * rows],
-        multiplier: &mult[..4 * rows],
-        shift: &shift[..rows],
-    };
+    let requant = Requant::random(rng, rows, 12);
+    let layer = requant.layer(&w[..rows * N], N);
     let mut got = [[0i8; MAX_ROWS]; 2];
     let [g0, g1] = &mut got;
     if !kernel::dense2_relu_i8(layer, [&x[0], &x[1]], [&mut g0[..rows], &mut g1[..rows]]) {
@@ -110,12 +136,14 @@ fn check_fused(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
     (0..2).all(|k| {
         let mut acc = [0i32; MAX_ROWS];
         for o in 0..rows {
-            acc[o] = i32::from_le_bytes(bias[4 * o..4 * o + 4].try_into().unwrap_or_default());
+            acc[o] =
+                i32::from_le_bytes(requant.bias[4 * o..4 * o + 4].try_into().unwrap_or_default());
         }
         portable::matvec_i8(layer.weights, N, &x[k], &mut acc[..rows]);
         (0..rows).all(|o| {
-            let m = i32::from_le_bytes(mult[4 * o..4 * o + 4].try_into().unwrap_or_default());
-            got[k][o] == monitor_core::requant::relu_requantize(acc[o], m, shift[o])
+            let m =
+                i32::from_le_bytes(requant.mult[4 * o..4 * o + 4].try_into().unwrap_or_default());
+            got[k][o] == monitor_core::requant::relu_requantize(acc[o], m, requant.shift[o])
         })
     })
 }
@@ -189,22 +217,11 @@ fn check_layers(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
         mult0[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
         shift0[o] = 33 + (rng.next() % 12) as u8;
     }
-    let (mut bias, mut mult, mut shift) = ([0u8; 4 * MAX_ROWS], [0u8; 4 * MAX_ROWS], [0u8; MAX_ROWS]);
-    for o in 0..rows {
-        let m = (1 << 30) | (rng.next() >> 2) as i32;
-        bias[4 * o..4 * o + 4].copy_from_slice(&((rng.next() as i32) >> 14).to_le_bytes());
-        mult[4 * o..4 * o + 4].copy_from_slice(&m.to_le_bytes());
-        shift[o] = 33 + (rng.next() % 30) as u8;
-    }
+    let requant = Requant::random(rng, rows, 14);
     let goals = [rng.next(), rng.next()];
-    let first = kernel::FirstRelu { channels: &channels, goals, multiplier: &mult0, shift: &shift0 };
-    let next = kernel::DenseRelu {
-        weights: &w[..rows * N],
-        columns: N,
-        bias: &bias[..4 * rows],
-        multiplier: &mult[..4 * rows],
-        shift: &shift[..rows],
-    };
+    let first =
+        kernel::FirstRelu { channels: &channels, goals, multiplier: &mult0, shift: &shift0 };
+    let next = requant.layer(&w[..rows * N], N);
     let mut got = [[0i8; MAX_ROWS]; 2];
     let [g0, g1] = &mut got;
     if !kernel::pair_layers_relu(first, next, [&mut g0[..rows], &mut g1[..rows]]) {
@@ -215,7 +232,11 @@ fn check_layers(rng: &mut Rng, w: &[u8], rows: usize) -> bool {
     let mut expected = [[0i8; MAX_ROWS]; 2];
     let [e0, e1] = &mut expected;
     kernel::first_pair_relu(&channels, goals, (&mult0, &shift0), [h0, h1])
-        && kernel::dense2_relu_i8(next, [&hidden[0], &hidden[1]], [&mut e0[..rows], &mut e1[..rows]])
+        && kernel::dense2_relu_i8(
+            next,
+            [&hidden[0], &hidden[1]],
+            [&mut e0[..rows], &mut e1[..rows]],
+        )
         && got == expected
 }
 
@@ -288,7 +309,8 @@ fn main() -> ! {
         for offset in 0..4 {
             cases += 1;
             rng.fill_i8(&mut xs[0][..len + 3]);
-            let (w, x) = (&w[offset..offset + len], &xs[0][3 - offset..3 - offset + len + offset % 2]);
+            let (w, x) =
+                (&w[offset..offset + len], &xs[0][3 - offset..3 - offset + len + offset % 2]);
             if kernel::dot_i8(w, x) != portable::dot_i8(w, x) {
                 bad += 1;
                 hprintln!("dot mismatch len={} offset={}", len, offset);
