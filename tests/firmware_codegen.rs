@@ -347,34 +347,46 @@ fn alarms_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
 
 /// Where the robot starts in the `worst` scene, behind the path's start.
 const WORST_START: [f32; 2] = [-0.02, 0.0];
-/// The one near hazard of the `worst` scene's first step, 0.68 m from the
-/// nearest candidate at 120° to the path: its clearance breaks the larger
-/// circles of every further candidate while their reach keeps it, and the
-/// nearest candidate's smallest circle keeps it too (found by a search over
-/// hazard positions; the assertions of [`worst_scene`] hold the scene to it).
-const WORST_HAZARD: [f32; 2] = [-0.3317, 0.5944];
+/// The one near hazard of the `worst` scene's first step, 0.61 m straight
+/// behind the path's start: its clearance breaks the larger circles of every
+/// further candidate while their reach keeps it, and the nearest candidate's
+/// smallest circle keeps it too ([`search_worst_hazard`] found it; the
+/// assertions of [`worst_scene`] hold the scene to it).
+const WORST_HAZARD: [f32; 2] = [-0.61, 0.0];
 
 /// The point worst case, step after step: K = 49 candidates all V-evaluated
 /// (none reaches the table's largest radius), 128 hazards measured for each,
 /// the nearest candidate the only safe one, so the policy runs on it, and from
 /// the second step a certified sink whose V the checks evaluate too.
 fn worst_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
-    // The longest path (64 waypoints, a zigzag so that candidates cross many
-    // waypoints), 127 hazards ringing it 6 m away and the near one.
+    let mut scene = worst_path();
+    let note = "the worst case: K = 49 candidates, 128 hazards";
+    push_worst_steps(
+        &mut scene,
+        &worst_hazards(WORST_HAZARD),
+        step(WORST_START, &readings[0], note),
+    );
+    scene
+}
+
+/// The `worst` scene before its steps: the longest path (64 waypoints, a
+/// zigzag so that candidates cross many waypoints).
+fn worst_path() -> SceneData {
     let path: Vec<[f32; 2]> =
         (0..64).map(|i| [i as f32 * 0.03, if i % 2 == 0 { 0.0 } else { 0.02 }]).collect();
-    let hazards: Vec<[f32; 2]> = std::iter::once(WORST_HAZARD).chain(ring(6.0)).collect();
-    let mut scene = SceneData {
+    SceneData {
         name: "worst",
         robot: RobotKind::Point,
         path,
         hazard_sets: Vec::new(),
         steps: Vec::new(),
         checks: Checks::DEFAULT,
-    };
-    let note = "the worst case: K = 49 candidates, 128 hazards";
-    push_worst_steps(&mut scene, &hazards, step(WORST_START, &readings[0], note));
-    scene
+    }
+}
+
+/// The `worst` scene's hazards: the near one, and 127 ringing the path 6 m away.
+fn worst_hazards(near: [f32; 2]) -> Vec<[f32; 2]> {
+    std::iter::once(near).chain(ring(6.0)).collect()
 }
 
 /// 127 hazards on a circle of `radius` metres around the origin, far from a
@@ -387,9 +399,21 @@ fn ring(radius: f64) -> impl Iterator<Item = [f32; 2]> {
 }
 
 /// Three steps of a worst-case scene from `first`, each asserted to be the
-/// worst case. Each step moves the robot and the hazards with the sink, so
-/// that the next search sees the same geometry.
+/// worst case.
 fn push_worst_steps(scene: &mut SceneData, hazards: &[[f32; 2]], first: StepData) {
+    if let Err(why) = try_worst_steps(scene, hazards, first) {
+        panic!("{why}");
+    }
+}
+
+/// Pushes three steps of a worst-case scene from `first`, or says which step
+/// is not the worst case. Each step moves the robot and the hazards with the
+/// sink, so that the next search sees the same geometry.
+fn try_worst_steps(
+    scene: &mut SceneData,
+    hazards: &[[f32; 2]],
+    first: StepData,
+) -> Result<(), String> {
     let names = ["HAZARDS_0", "HAZARDS_1", "HAZARDS_2"];
     let mut shift = [0.0f32; 2];
     for (k, name) in names.into_iter().enumerate() {
@@ -401,9 +425,10 @@ fn push_worst_steps(scene: &mut SceneData, hazards: &[[f32; 2]], first: StepData
         let outputs = run_scene(scene);
         let sink = outputs[k].decision.sink;
         let before = k.checked_sub(1).map_or(Point::new(0.0, 0.0), |j| outputs[j].decision.sink);
-        assert_worst_case(scene, k, &outputs[k], &before);
+        worst_case(scene, k, &outputs[k], &before)?;
         shift = [sink.x, sink.y];
     }
+    Ok(())
 }
 
 /// Where the robot starts in the `sweeping_worst` scene: 5 mm behind the
@@ -466,20 +491,46 @@ fn sweeping_faults_scene() -> SceneData {
     }
 }
 
-/// Step `k` of the worst-case `scene` of its robot, whose sink was `before`,
-/// is the worst case: every candidate V-evaluated and measured against 128
-/// hazards, the nearest one chosen, and from the second step the checks'
-/// evaluation of the certified sink.
-fn assert_worst_case(scene: &SceneData, k: usize, out: &StepOutput, before: &Point) {
+/// Whether step `k` of the worst-case `scene` of its robot, whose sink was
+/// `before`, is the worst case: every candidate V-evaluated and measured
+/// against 128 hazards, the nearest one chosen, and from the second step the
+/// checks' evaluation of the certified sink.
+fn worst_case(scene: &SceneData, k: usize, out: &StepOutput, before: &Point) -> Result<(), String> {
     let (name, t) = (scene.name, &out.telemetry);
     let search = search_config(scene.robot);
     let all = search.candidates;
-    assert_eq!(out.decision.status, Status::Tracking, "{name}:{k} {out:?}");
-    assert_eq!((t.candidates, t.v_evaluations), (all, all), "{name}:{k} {out:?}");
-    assert_eq!(t.hazard_tests, u32::from(all) * 128, "{name}:{k} {out:?}");
     let advance = (out.decision.sink - before).norm();
-    assert!(advance > 0.0 && advance <= search.step, "{name}:{k}: not the nearest {out:?}");
-    assert!(k == 0 || (t.v_held.is_finite() && t.alarms.is_empty()), "{name}:{k} {out:?}");
+    let fails = [
+        (out.decision.status != Status::Tracking, "not tracking"),
+        ((t.candidates, t.v_evaluations) != (all, all), "not every candidate V-evaluated"),
+        (t.hazard_tests != u32::from(all) * 128, "not every hazard measured"),
+        (!(advance > 0.0 && advance <= search.step), "not the nearest candidate"),
+        (k > 0 && !(t.v_held.is_finite() && t.alarms.is_empty()), "no checked certified sink"),
+    ];
+    match fails.iter().find(|(failed, _)| *failed) {
+        Some((_, why)) => Err(format!("{name}:{k}: {why}: {out:?}")),
+        None => Ok(()),
+    }
+}
+
+/// Prints the hazard positions, on a polar grid around the path's start,
+/// that make the point's `worst` scene the worst case for the shipped model:
+/// the search that chose [`WORST_HAZARD`], to rerun when the model changes
+/// (`cargo test --release --test firmware_codegen -- --ignored --nocapture`).
+#[test]
+#[ignore = "a search over hazard positions, run by hand when the model changes"]
+fn search_worst_hazard() {
+    let track = track_scene();
+    let reading = readings(&track)[0];
+    for distance in (300..1200).step_by(5).map(|mm| mm as f32 / 1000.0) {
+        for angle in (0..720).map(|half| (half as f32 * 0.5).to_radians()) {
+            let hazard = [distance * angle.cos(), distance * angle.sin()];
+            let first = step(WORST_START, &reading, "search");
+            if try_worst_steps(&mut worst_path(), &worst_hazards(hazard), first).is_ok() {
+                println!("hazard {hazard:?}: {distance} m at {:.1}°", angle.to_degrees());
+            }
+        }
+    }
 }
 
 /// The point scenes, then the sweeping robot's.

@@ -152,23 +152,22 @@ pub struct LyapunovQuality {
 
 /// Evaluates `v` (raw observations in, as saved) on `rollouts`; `sink` is the raw sink.
 pub fn lyapunov_quality(v: &Mlp, rollouts: &Rollouts, sink: &[f32]) -> LyapunovQuality {
-    let n = rollouts.obs.rows;
+    let values = |m: &Matrix| v.forward(m).data;
+    let at_sink = values(&Matrix::from_rows(1, sink.len(), sink.to_vec()))[0];
+    quality_of(&values(&rollouts.obs), &values(&rollouts.next_obs), at_sink)
+}
+
+/// Table III's numbers from V at every `s` (`vs`) and `s′` (`vn`), and at the sink.
+pub fn quality_of(vs: &[f32], vn: &[f32], at_sink: f32) -> LyapunovQuality {
     let (mut ps, mut pn, mut dec, mut all) = (0usize, 0usize, 0usize, 0usize);
-    for start in (0..n).step_by(4096) {
-        let end = (start + 4096).min(n);
-        let rows = |m: &Matrix| {
-            Matrix::from_rows(end - start, m.cols, m.data[start * m.cols..end * m.cols].to_vec())
-        };
-        let (vs, vn) = (v.forward(&rows(&rollouts.obs)), v.forward(&rows(&rollouts.next_obs)));
-        for (&a, &b) in vs.data.iter().zip(&vn.data) {
-            let (p1, p2, d) = (a > 0.0, b > 0.0, b - a < 0.0);
-            ps += usize::from(p1);
-            pn += usize::from(p2);
-            dec += usize::from(d);
-            all += usize::from(p1 && p2 && d);
-        }
+    for (&a, &b) in vs.iter().zip(vn) {
+        let (p1, p2, d) = (a > 0.0, b > 0.0, b - a < 0.0);
+        ps += usize::from(p1);
+        pn += usize::from(p2);
+        dec += usize::from(d);
+        all += usize::from(p1 && p2 && d);
     }
-    let at_sink = v.forward(&Matrix::from_rows(1, sink.len(), sink.to_vec())).data[0];
+    let n = vs.len().min(vn.len());
     let f = |k: usize| k as f64 / n.max(1) as f64;
     LyapunovQuality {
         transitions: n,

@@ -140,7 +140,7 @@ pub fn export_bundle(
         config.check_draw_factor,
         config.seed ^ 0xC4EC,
     );
-    let checks = check_table(v, &q, &state_box, sink, &table, check)?;
+    let checks = check_table(v, &state_box, sink, &table, check);
     let check_seconds = started.elapsed().as_secs_f64();
     drop(q);
     arrays.set_table(&table.keys, &table.radii);

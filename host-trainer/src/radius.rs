@@ -1,35 +1,40 @@
 //! The certified C_RoA → radius table (Sec. III-C, Eq. 8–9).
 //!
-//! # Which side is conservative
+//! # Which set the radius covers
 //! The monitor computes `v = V_q(s)` and looks up the first key `C^i ≥ v + b`,
-//! with `b` the stored bound on `|V_q − V_f|` over the box. Theorem 1
-//! certifies the level set of the trained function, `L_f(C) = {V_f ≤ C}`:
-//! once inside, the state stays inside. So the radius of `C^i` must cover the
-//! goal vector of every state in `L_f(C^i)`, not only of the states the
-//! monitor assigns to it. For `s ∈ L_f(C)`, `V_q(s) ≤ V_f(s) + b ≤ C + b`,
-//! hence `L_f(C) ⊆ L_q(C + b) = {V_q ≤ C + b}`. This module therefore takes
-//! the radius of `C` as the largest `‖d_g‖` over `L_q(C + b)`, evaluated by
-//! monitor-core at the quantized point. It also covers the states the monitor
-//! assigns to `C` (`V_q ≤ C − b`), and it needs `b` only as a bound, never as
-//! an estimate.
+//! with `b` the stored bound on `|V_q − V_f|` over the box, measured on the
+//! int8 V that ships. Theorem 1 certifies the level set of the trained
+//! function, `L_f(C) = {V_f ≤ C}`: once inside, the state stays inside. Since
+//! `V_f(s) ≤ V_q(s) + b ≤ C^i`, the state is in `L_f(C^i)`, so the radius of
+//! `C^i` must cover the goal vector of every state in `L_f(C^i)`, and that is
+//! the set this module measures, with `V_f`.
+//!
+//! `b` enters once, in the lookup. An earlier table measured
+//! `L_q(C + b) ⊇ L_f(C)` with `V_q` instead, which adds `b` a second time: on
+//! the point it doubled the smallest radius (0.165 m against 0.075 m) for no
+//! gain in soundness. `V_q` itself is no Lyapunov function to certify
+//! directly: on the shipped point model it decreases over only 80.5 % of the
+//! transitions inside the input box, where `V_f` decreases over 93.6 %
+//! (`host-trainer eval --bundle`), because its rounding is as large as one
+//! step's decrease.
 //!
 //! # How
-//! 1. The extremes of `V_q` over the box: gradient ascent and descent on
-//!    `V_f` from random starts, then `V_q` at the end points.
-//! 2. Keys `C^1 < … < C^N`, geometric in `C − V_min` from `C^1 = V_min + 2b`
+//! 1. The extremes of `V_q` over the box (the values the monitor can look
+//!    up): gradient ascent and descent on `V_f` from random starts, then
+//!    `V_q` at the end points.
+//! 2. Keys `C^1 < … < C^N`, geometric in `C − V_min` from `C^1 = V_min + b`
 //!    (the sink itself, `V_q ≈ V_min`, gets key 1 after the monitor adds `b`)
 //!    to `C^N = V_max + b` (every box state gets a key).
 //! 3. For each key, [`TableConfig::starts`] searches of Eq. 8–9 on `V_f`, all
 //!    keys in one batch. Row targets spread over `C ± b` so that end points
-//!    land on both sides of the `V_q` boundary.
+//!    land on both sides of the boundary of `L_f(C)`.
 //! 4. Every start, end point and best feasible iterate is evaluated with
-//!    `V_q`; a point counts for every key with `V_q ≤ C + b`. The raw radius
-//!    of a key is the largest goal norm among its points, which is the running
+//!    `V_f`; a point counts for every key with `V_f ≤ C`. The raw radius of a
+//!    key is the largest goal norm among its points, which is the running
 //!    maximum over smaller keys: monotone by construction.
-//! 5. The table radius is `safety_factor · raw + goal_step`: 5 % for the
-//!    optimiser stopping short of the true maximum, and one goal-vector step
-//!    because `V_q` is constant on each quantization cell, so the boundary of
-//!    `L_q` is only resolved to a step.
+//! 5. The table radius is `safety_factor · raw`: 5 % for the optimiser
+//!    stopping short of the true maximum. [`check::check_table`] then samples
+//!    each `L_f(C)` independently.
 
 pub mod check;
 pub mod search;
@@ -82,15 +87,15 @@ impl Default for TableConfig {
 pub struct Table {
     /// Keys `C^1 < … < C^N`.
     pub keys: Vec<f32>,
-    /// Radii, `safety_factor · raw + goal_step`.
+    /// Radii, `safety_factor · raw`.
     pub radii: Vec<f32>,
-    /// Largest goal norm found in `L_q(C + b)`, per key.
+    /// Largest goal norm found in `L_f(C)`, per key.
     pub raw: Vec<f32>,
     /// The V error bound `b` the table assumes.
     pub bound: f32,
     /// Smallest and largest `V_q` found over the box.
     pub v_range: (f32, f32),
-    /// Points evaluated with `V_q`.
+    /// Points evaluated with `V_f`.
     pub points: usize,
 }
 
@@ -123,13 +128,12 @@ pub fn build_table(
         .map(|r| keys[r / config.starts] + bound * (1.0 - 2.0 * (r % 4) as f32 / 3.0))
         .collect();
     let start = bx.sample_matrix(&mut rng, rows);
-    pool.add(q, &start)?;
+    pool.add(v, &start);
     let result = ascend(v, bx, start, Objective::Radius { levels: &levels, beta }, config.ascent);
-    pool.add(q, &result.best)?;
-    pool.add(q, &result.last)?;
-    let raw = pool.raw_radii(&keys, bound);
-    let step = bx.goal_step();
-    let radii = raw.iter().map(|r| config.safety_factor * r + step).collect();
+    pool.add(v, &result.best);
+    pool.add(v, &result.last);
+    let raw = pool.raw_radii(&keys);
+    let radii = raw.iter().map(|r| config.safety_factor * r).collect();
     Ok(Table { keys, radii, raw, bound, v_range: (v_min, v_max), points: pool.values.len() })
 }
 
@@ -146,7 +150,8 @@ fn extremes(
     for objective in [Objective::MaxValue, Objective::MinValue] {
         let start = bx.sample_matrix(rng, config.extreme_starts);
         let result = ascend(v, bx, start, objective, config.ascent);
-        for value in pool.add(q, &result.last)? {
+        pool.add(v, &result.last);
+        for value in q.values(&result.last)? {
             range = (range.0.min(value), range.1.max(value));
         }
     }
@@ -156,15 +161,15 @@ fn extremes(
     Ok(range)
 }
 
-/// Keys geometric in `C − v_min` from `v_min + 2·bound` to `v_max + bound`.
+/// Keys geometric in `C − v_min` from `v_min + bound` to `v_max + bound`.
 ///
 /// # Errors
-/// [`CertifyError::Table`] when the bound leaves no room for keys.
+/// [`CertifyError::Table`] for an empty or non-finite range of V.
 pub fn make_keys(v_min: f32, v_max: f32, bound: f32, n: usize) -> Result<Vec<f32>, CertifyError> {
-    let (first, last) = (2.0 * bound.max(1e-6 * (v_max - v_min)), v_max + bound - v_min);
+    let (first, last) = (bound.max(1e-6 * (v_max - v_min)), v_max + bound - v_min);
     if last.is_nan() || last <= first || n < 2 {
         return Err(CertifyError::Table(format!(
-            "no key above 2 × bound {bound} below V_max {v_max}"
+            "no keys between V_min {v_min} + bound {bound} and V_max {v_max} + bound"
         )));
     }
     let ratio = (f64::from(last) / f64::from(first)).powf(1.0 / (n - 1) as f64);
@@ -179,7 +184,7 @@ pub fn make_keys(v_min: f32, v_max: f32, bound: f32, n: usize) -> Result<Vec<f32
     Ok(keys)
 }
 
-/// Evaluated points: `V_q` and goal norm.
+/// Evaluated points: `V_f` and goal norm.
 #[derive(Debug, Default)]
 struct Pool {
     values: Vec<f32>,
@@ -187,20 +192,18 @@ struct Pool {
 }
 
 impl Pool {
-    /// Adds the rows of `x`; returns their `V_q`.
-    fn add(&mut self, q: &QuantEval<'_>, x: &Matrix) -> Result<Vec<f32>, CertifyError> {
-        let values = q.values(x)?;
-        self.values.extend(&values);
+    /// Adds the rows of `x` with their `V_f`.
+    fn add(&mut self, v: &Mlp, x: &Matrix) {
+        self.values.extend(&v.forward(x).data);
         self.norms.extend(x.data.chunks_exact(x.cols).map(|r| r[0].hypot(r[1])));
-        Ok(values)
     }
 
-    /// Largest norm among points with `V_q ≤ C + bound`, per key.
-    fn raw_radii(&self, keys: &[f32], bound: f32) -> Vec<f32> {
+    /// Largest norm among points with `V_f ≤ C`, per key.
+    fn raw_radii(&self, keys: &[f32]) -> Vec<f32> {
         let mut per_key = vec![0.0f32; keys.len()];
         for (&value, &norm) in self.values.iter().zip(&self.norms) {
-            // First key whose enlarged level contains the point.
-            let k = keys.partition_point(|&c| c + bound < value);
+            // First key whose level set contains the point.
+            let k = keys.partition_point(|&c| c < value);
             if let Some(slot) = per_key.get_mut(k) {
                 *slot = slot.max(norm);
             }

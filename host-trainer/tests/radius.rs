@@ -82,13 +82,12 @@ fn sweeping_radii_cover_the_l1_ball_and_stay_close() {
     assert_eq!(t.keys.len(), 64);
     assert!((t.v_range.1 - 2.0 * G).abs() < 0.01, "V_max {:?}", t.v_range);
     assert!(t.v_range.0.abs() < 0.005, "V_min {:?}", t.v_range);
-    let step = s.bx.goal_step();
     for (k, (&c, &r)) in t.keys.iter().zip(&t.radii).enumerate() {
         let exact = exact_radius(c);
-        // The table covers L_q(C + b) ⊇ L_f(C): at least the exact radius of C.
+        // The table covers L_f(C): at least its exact radius ...
         assert!(r >= exact, "key {k}: C {c} radius {r} below exact {exact}");
-        // ... and not much more: the exact radius of C + 2b, the factor and two steps.
-        let upper = 1.05 * exact_radius(c + 2.0 * s.bound) + 2.0 * step;
+        // ... and no more than the safety factor over it: b enters the lookup, not the table.
+        let upper = 1.05 * exact * 1.0001;
         assert!(r <= upper, "key {k}: C {c} radius {r} above {upper}");
     }
     assert!(t.radii.windows(2).all(|w| w[1] >= w[0]), "radii not monotone: {:?}", t.radii);
@@ -98,25 +97,25 @@ fn sweeping_radii_cover_the_l1_ball_and_stay_close() {
 fn independent_check_finds_no_violation_and_catches_a_shrunk_table() {
     let s = sweeping();
     let mut t = table(&s);
-    let q = QuantEval::new(&s.arrays).expect("valid");
     let config = CheckConfig::for_total(200_000, t.keys.len(), 64, 7);
-    let checks = check_table(&s.v, &q, &s.bx, &[0.0; 2], &t, config).expect("check");
-    let accepted: usize = checks.iter().map(|c| c.accepted_q).sum();
+    let checks = check_table(&s.v, &s.bx, &[0.0; 2], &t, config);
+    let accepted: usize = checks.iter().map(|c| c.accepted).sum();
     assert!(accepted >= 200_000, "accepted {accepted}");
-    assert_eq!(checks.iter().map(|c| c.violations_q + c.violations_f).sum::<usize>(), 0);
+    assert_eq!(checks.iter().map(|c| c.violations).sum::<usize>(), 0);
     // A table 10 % too small must be caught.
     t.radii.iter_mut().for_each(|r| *r *= 0.9);
-    let checks = check_table(&s.v, &q, &s.bx, &[0.0; 2], &t, config).expect("check");
-    let violations: usize = checks.iter().map(|c| c.violations_q).sum();
+    let checks = check_table(&s.v, &s.bx, &[0.0; 2], &t, config);
+    let violations: usize = checks.iter().map(|c| c.violations).sum();
     assert!(violations > 1000, "a shrunk table passed with {violations} violations");
 }
 
 #[test]
 fn keys_are_geometric_above_the_minimum() {
     let keys = make_keys(0.5, 10.0, 0.01, 64).expect("keys");
-    assert!((keys[0] - 0.52).abs() < 1e-6);
+    assert!((keys[0] - 0.51).abs() < 1e-6);
     assert!((keys[63] - 10.01).abs() < 1e-4);
     let ratios: Vec<f32> = keys.windows(2).map(|w| (w[1] - 0.5) / (w[0] - 0.5)).collect();
     assert!(ratios.iter().all(|r| (r - ratios[0]).abs() < 1e-3));
-    assert!(make_keys(0.0, 0.01, 0.01, 64).is_err());
+    assert!(make_keys(0.0, 0.0, 0.01, 64).is_err());
+    assert!(make_keys(0.0, f32::NAN, 0.01, 64).is_err());
 }

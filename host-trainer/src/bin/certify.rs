@@ -93,7 +93,7 @@ fn main() -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("results/certify-{}", args.robot)));
     write_report(&certified, args.robot.name(), &command, &stem)?;
-    let violations: usize = certified.checks.iter().map(|c| c.violations_q + c.violations_f).sum();
+    let violations: usize = certified.checks.iter().map(|c| c.violations).sum();
     println!(
         "{}: bound {:.5}, table in {:.2} s, check violations {violations}, report {}.md",
         args.robot,

@@ -8,22 +8,18 @@ use crate::export::error::CertifyError;
 
 /// The CSV of the table: one row per key, with its check.
 pub fn table_csv(c: &Certified) -> String {
-    let mut out = String::from(
-        "key,c,raw_radius,radius,draws,accepted_q,violations_q,accepted_f,violations_f,worst_ratio\n",
-    );
+    let mut out = String::from("key,c,raw_radius,radius,draws,accepted,violations,worst_ratio\n");
     for (k, check) in c.checks.iter().enumerate() {
         let t = &c.table;
         let _ = writeln!(
             out,
-            "{k},{},{},{},{},{},{},{},{},{:.4}",
+            "{k},{},{},{},{},{},{},{:.4}",
             t.keys[k],
             t.raw[k],
             t.radii[k],
             check.draws,
-            check.accepted_q,
-            check.violations_q,
-            check.accepted_f,
-            check.violations_f,
+            check.accepted,
+            check.violations,
             check.worst_ratio
         );
     }
@@ -66,7 +62,7 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
     let _ = writeln!(md, "## Table\n");
     let _ = writeln!(
         md,
-        "{} keys from {:.5} to {:.5}; V_q over the box in [{:.5}, {:.5}]; {} points evaluated with V_q; built in {:.2} s.",
+        "{} keys from {:.5} to {:.5}; V_q over the box in [{:.5}, {:.5}]; {} points evaluated with V_f; built in {:.2} s.",
         t.keys.len(),
         t.keys[0],
         t.keys[t.keys.len() - 1],
@@ -82,19 +78,15 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
         t.radii[t.radii.len() - 1]
     );
     let _ = writeln!(md, "## Independent check\n");
-    let _ = writeln!(
-        md,
-        "| draws | in L_q(C+b) | violations | in L_f(C) | violations | worst norm/radius |\n|---|---|---|---|---|---|"
-    );
+    let _ =
+        writeln!(md, "| draws | in L_f(C) | violations | worst norm/radius |\n|---|---|---|---|");
     let worst = c.checks.iter().map(|k| k.worst_ratio).fold(0.0, f32::max);
     let _ = writeln!(
         md,
-        "| {} | {} | {} | {} | {} | {worst:.4} |",
+        "| {} | {} | {} | {worst:.4} |",
         sum(|k| k.draws),
-        sum(|k| k.accepted_q),
-        sum(|k| k.violations_q),
-        sum(|k| k.accepted_f),
-        sum(|k| k.violations_f)
+        sum(|k| k.accepted),
+        sum(|k| k.violations)
     );
     let _ = writeln!(
         md,

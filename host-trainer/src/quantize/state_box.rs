@@ -128,11 +128,6 @@ impl StateBox {
         self.lo.iter().zip(&self.hi).map(|(l, h)| step(l.abs().max(h.abs()))).collect()
     }
 
-    /// The larger real step of the two goal dimensions, in metres.
-    pub fn goal_step(&self) -> f32 {
-        self.inv_step()[..2].iter().map(|s| 1.0 / s).fold(0.0, f32::max)
-    }
-
     /// The largest goal-vector norm inside the box (its corner).
     pub fn max_goal_norm(&self) -> f32 {
         let axis = |i: usize| self.lo[i].abs().max(self.hi[i].abs());

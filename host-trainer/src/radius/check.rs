@@ -1,11 +1,10 @@
 //! The independent check of a table: rejection sampling inside each level
-//! set, counting the states whose goal vector lies beyond the radius.
+//! set `L_f(C^k) = {V_f ≤ C^k}`, the set the table covers (module
+//! [`crate::radius`]), counting the states whose goal vector lies beyond the
+//! radius.
 //!
-//! It shares nothing with the search but the networks: states are drawn at
-//! random, not optimised. For key `C^k` two sets are tested:
-//! - `L_q(C^k + b) = {V_q ≤ C^k + b}`, the set the table claims to cover
-//!   (module [`crate::radius`]), with `V_q` from monitor-core;
-//! - `L_f(C^k) = {V_f ≤ C^k}`, the set Theorem 1 keeps the state in.
+//! It shares nothing with the search but the network: states are drawn at
+//! random, not optimised.
 //!
 //! # Proposal
 //! A third of the draws are uniform over the box. The second third shrink the
@@ -15,16 +14,13 @@
 //! in the level set, grown when over 30 %): in 12 or 24 dimensions the small
 //! level sets fill a tiny fraction of the box, and uniform draws would almost
 //! never land in them. Counting violations needs states inside the level set,
-//! not uniformly spread ones, and every part can reach `‖d_g‖ > r^k`. `V_q` is computed only for draws with `V_f ≤ C^k + 4b`: a state
-//! outside would need `|V_q − V_f| > 3b`, three times the stored bound.
+//! not uniformly spread ones, and every part can reach `‖d_g‖ > r^k`.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::export::error::CertifyError;
 use crate::nn::{Matrix, Mlp};
-use crate::quantize::eval::QuantEval;
 use crate::quantize::state_box::StateBox;
 use crate::radius::Table;
 
@@ -38,7 +34,7 @@ const GROW_ABOVE: f32 = 0.3;
 /// Settings of the check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CheckConfig {
-    /// Accepted states (in `L_q(C + b)`) wanted per key.
+    /// Accepted states (in `L_f(C)`) wanted per key.
     pub accepted_per_key: usize,
     /// Largest number of draws per key.
     pub max_draws_per_key: usize,
@@ -60,35 +56,27 @@ impl CheckConfig {
 pub struct KeyCheck {
     /// States drawn.
     pub draws: usize,
-    /// Draws inside `L_q(C + b)`.
-    pub accepted_q: usize,
-    /// Of those, states with `‖d_g‖` above the radius.
-    pub violations_q: usize,
     /// Draws inside `L_f(C)`.
-    pub accepted_f: usize,
+    pub accepted: usize,
     /// Of those, states with `‖d_g‖` above the radius.
-    pub violations_f: usize,
-    /// Largest `‖d_g‖ / r` over both accepted sets.
+    pub violations: usize,
+    /// Largest `‖d_g‖ / r` over the accepted states.
     pub worst_ratio: f32,
 }
 
 /// Checks every key of `table` in parallel; `sink` is the training sink
 /// `s_o`, the centre of the adaptive draws.
-///
-/// # Errors
-/// [`CertifyError::Input`] if a drawn state does not quantize.
 pub fn check_table(
     v: &Mlp,
-    q: &QuantEval<'_>,
     bx: &StateBox,
     sink: &[f32],
     table: &Table,
     config: CheckConfig,
-) -> Result<Vec<KeyCheck>, CertifyError> {
-    let key = |k| KeySet { key: table.keys[k], radius: table.radii[k], bound: table.bound };
+) -> Vec<KeyCheck> {
+    let key = |k| KeySet { key: table.keys[k], radius: table.radii[k] };
     (0..table.keys.len())
         .into_par_iter()
-        .map(|k| check_key(v, q, bx, sink, key(k), config, config.seed.wrapping_add(k as u64)))
+        .map(|k| check_key(v, bx, sink, key(k), config, config.seed.wrapping_add(k as u64)))
         .collect()
 }
 
@@ -97,18 +85,16 @@ pub fn check_table(
 struct KeySet {
     key: f32,
     radius: f32,
-    bound: f32,
 }
 
 fn check_key(
     v: &Mlp,
-    q: &QuantEval<'_>,
     bx: &StateBox,
     sink: &[f32],
     set: KeySet,
     config: CheckConfig,
     seed: u64,
-) -> Result<KeyCheck, CertifyError> {
+) -> KeyCheck {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut shrunk = bx.clone();
     for i in 0..2 {
@@ -117,7 +103,7 @@ fn check_key(
     }
     let mut out = KeyCheck::default();
     let mut alpha = 1.0f32;
-    while out.accepted_q < config.accepted_per_key && out.draws < config.max_draws_per_key {
+    while out.accepted < config.accepted_per_key && out.draws < config.max_draws_per_key {
         let near_sink = around(bx, &shrunk, sink, alpha);
         let mut x = bx.sample_matrix(&mut rng, BATCH);
         for (r, row) in x.data.chunks_exact_mut(x.cols).enumerate() {
@@ -127,7 +113,7 @@ fn check_key(
                 _ => {}
             }
         }
-        let adaptive = count_batch(v, q, &x, set, &mut out)?;
+        let adaptive = count_batch(v, &x, set, &mut out);
         let share = adaptive as f32 / (BATCH / 3) as f32;
         if share < SHRINK_BELOW {
             alpha *= 0.5;
@@ -135,44 +121,25 @@ fn check_key(
             alpha = (alpha * 1.5).min(1.0);
         }
     }
-    Ok(out)
+    out
 }
 
-/// Adds one batch to `out`; returns how many adaptive draws landed in `L_q`.
-fn count_batch(
-    v: &Mlp,
-    q: &QuantEval<'_>,
-    x: &Matrix,
-    set: KeySet,
-    out: &mut KeyCheck,
-) -> Result<usize, CertifyError> {
-    let KeySet { key, radius, bound: b } = set;
+/// Adds one batch to `out`; returns how many adaptive draws landed in `L_f`.
+fn count_batch(v: &Mlp, x: &Matrix, set: KeySet, out: &mut KeyCheck) -> usize {
     let v_f = v.forward(x);
-    let near: Vec<usize> = (0..x.rows).filter(|&r| v_f.data[r] <= key + 4.0 * b).collect();
-    let mut subset = Matrix::zeros(near.len(), x.cols);
-    for (i, &r) in near.iter().enumerate() {
-        subset.row_mut(i).copy_from_slice(x.row(r));
-    }
-    let v_q = q.values(&subset)?;
     let mut adaptive = 0;
-    for (&r, &vq) in near.iter().zip(&v_q) {
-        let row = x.row(r);
+    for (r, row) in x.data.chunks_exact(x.cols).enumerate() {
+        if v_f.data[r] > set.key {
+            continue;
+        }
         let norm = row[0].hypot(row[1]);
-        let beyond = norm > radius;
-        if vq <= key + b {
-            out.accepted_q += 1;
-            out.violations_q += usize::from(beyond);
-            out.worst_ratio = out.worst_ratio.max(norm / radius);
-            adaptive += usize::from(r % 3 == 2);
-        }
-        if v_f.data[r] <= key {
-            out.accepted_f += 1;
-            out.violations_f += usize::from(beyond);
-            out.worst_ratio = out.worst_ratio.max(norm / radius);
-        }
+        out.accepted += 1;
+        out.violations += usize::from(norm > set.radius);
+        out.worst_ratio = out.worst_ratio.max(norm / set.radius);
+        adaptive += usize::from(r % 3 == 2);
     }
     out.draws += x.rows;
-    Ok(adaptive)
+    adaptive
 }
 
 /// The box of half-size `alpha` (in box half-widths) around `sink`, clamped

@@ -9,16 +9,19 @@ use host_trainer::bench::UpdateBench;
 use host_trainer::config::{Algo, TrainConfig, blind_columns};
 use host_trainer::env::{EnvSettings, GoalEnv};
 use host_trainer::evaluate::{
-    LyapunovQuality, ObsBox, ReachSummary, collect, lyapunov_quality, reach_rate,
+    LyapunovQuality, ObsBox, ReachSummary, Rollouts, collect, lyapunov_quality, quality_of,
+    reach_rate,
 };
 use host_trainer::learner::Learner;
 use host_trainer::log::{MetricLog, read_columns};
 use host_trainer::lyapunov::RiskMargins;
-use host_trainer::nn::Mlp;
+use host_trainer::nn::{Matrix, Mlp};
 use host_trainer::plot::{Curve, Run, plot_curves};
 use host_trainer::postlearn::{PostLearnConfig, post_learn};
+use host_trainer::quantize::eval::QuantEval;
 use host_trainer::train::RunDir;
 use indicatif::{ProgressBar, ProgressStyle};
+use model_bundle::OwnedBundle;
 use sim_harness::robot::RobotKind;
 
 mod baseline;
@@ -142,6 +145,10 @@ struct EvalArgs {
     /// Also print where V fails (by distance to the goal, step length, receding steps).
     #[arg(long)]
     breakdown: bool,
+    /// Also measure the int8 V of this bundle (a `certify` output of the model) on the
+    /// same transitions.
+    #[arg(long)]
+    bundle: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -379,9 +386,48 @@ fn eval(a: EvalArgs) -> Result<()> {
         let data = collect(&model.policy, robot, env, a.transitions.max(1), seed + QUALITY_SEED);
         print!("{}", host_trainer::diagnose::format(&host_trainer::diagnose::breakdown(v, &data)));
     }
+    if let Some(path) = &a.bundle {
+        let robot = model.provenance.robot;
+        let data = collect(&model.policy, robot, env, a.transitions.max(1), seed + QUALITY_SEED);
+        compare_quantized(path, &data, model.v.as_ref(), &model.provenance.sink)?;
+    }
     let art =
         measure(model.policy, model.v, model.provenance, env, seed, a.episodes, a.transitions);
     println!("{}", serde_json::to_string_pretty(&art.provenance.lyapunov)?);
+    Ok(())
+}
+
+/// Table III's numbers for the int8 V of the bundle at `path` and for the float `v`, on the
+/// transitions whose both states lie in the bundle's input box (the monitor rejects the others).
+fn compare_quantized(path: &Path, data: &Rollouts, v: Option<&Mlp>, sink: &[f32]) -> Result<()> {
+    let bundle = OwnedBundle::read(path)?;
+    let q = QuantEval::new(&bundle.arrays)?;
+    let (mut vs, mut vn, mut inside) = (Vec::new(), Vec::new(), Vec::new());
+    for r in 0..data.obs.rows {
+        if let (Ok(a), Ok(b)) = (q.value(data.obs.row(r)), q.value(data.next_obs.row(r))) {
+            vs.push(a);
+            vn.push(b);
+            inside.push(r);
+        }
+    }
+    println!(
+        "{} of {} transitions inside the input box of {}",
+        inside.len(),
+        data.obs.rows,
+        path.display()
+    );
+    println!("int8 V:");
+    print_measures(None, Some(&quality_of(&vs, &vn, q.value(sink)?)));
+    if let Some(v) = v {
+        let rows = |m: &Matrix| {
+            let mut out = Matrix::zeros(inside.len(), m.cols);
+            inside.iter().enumerate().for_each(|(i, &r)| out.row_mut(i).copy_from_slice(m.row(r)));
+            v.forward(&out).data
+        };
+        let at_sink = v.forward(&Matrix::from_rows(1, sink.len(), sink.to_vec())).data[0];
+        println!("float V, same transitions:");
+        print_measures(None, Some(&quality_of(&rows(&data.obs), &rows(&data.next_obs), at_sink)));
+    }
     Ok(())
 }
 
