@@ -54,6 +54,11 @@ pub struct GoalConfig {
     /// on a sink, so how closely the policy settles there bounds the smallest circle it gets.
     #[serde(default)]
     pub tolerance: Option<f64>,
+    /// Longest step, metres, over which the robot's centre may move on the arriving step
+    /// (none: any speed). A policy that passes through the goal at speed circles a held
+    /// sink; one that must arrive nearly at rest learns to stop on it.
+    #[serde(default)]
+    pub arrival_step: Option<f64>,
 }
 
 impl GoalConfig {
@@ -221,6 +226,7 @@ impl TrainConfig {
                 chain_prob: 0.5,
                 max_episode_steps: 400,
                 tolerance: None,
+                arrival_step: None,
             },
             hazards: None,
             log_every: 2_000,
@@ -240,6 +246,7 @@ impl TrainConfig {
                     chain_prob: 0.5,
                     max_episode_steps: 400,
                     tolerance: None,
+                    arrival_step: None,
                 },
                 log_every: 1_000,
                 ..base
@@ -332,6 +339,12 @@ impl TrainConfig {
             "goals",
             format!("{:?} {:?}", g.near, g.far),
             "ranges ordered and beyond the goal tolerance",
+        )?;
+        check(
+            g.arrival_step.is_none_or(|s| s > 0.0 && s.is_finite()),
+            "goals.arrival_step",
+            format!("{:?}", g.arrival_step),
+            "positive and finite",
         )?;
         check(
             (0.0..=1.0).contains(&g.near_fraction) && (0.0..=1.0).contains(&g.chain_prob),

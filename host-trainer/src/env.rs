@@ -3,7 +3,8 @@
 //! The observation is the robot's own: `[goal − position, intrinsic sensors]` (world frame,
 //! `sim_harness::robot`). The reward is Eq. 10 of the paper scaled by `progress_scale` (10 in
 //! the authors' code), plus `arrival_bonus` (20) on the step that ends within the robot's goal
-//! tolerance. Arrival is terminal (no bootstrapping); running out of steps is a truncation.
+//! tolerance (with `goals.arrival_step`, only if the robot moved at most that far on the step).
+//! Arrival is terminal (no bootstrapping); running out of steps is a truncation.
 //!
 //! **Sink.** Because the observation is goal-relative, the sink `s_o` is the same vector for
 //! every goal: the goal vector at zero followed by [`Robot::rest_intrinsic_obs`] (the sweeping
@@ -238,11 +239,13 @@ impl GoalEnv {
     /// # Panics
     /// If `action.len() < self.action_dim()`.
     pub fn step(&mut self, action: &[f64]) -> Transition {
-        let before = self.distance();
+        let (before, from) = (self.distance(), self.robot.position());
         self.robot.step(action);
         self.steps += 1;
-        let distance = self.distance();
-        let reached = distance <= self.tolerance;
+        let (distance, to) = (self.distance(), self.robot.position());
+        let moved = (to[0] - from[0]).hypot(to[1] - from[1]);
+        let slow = self.settings.goals.arrival_step.is_none_or(|longest| moved <= longest);
+        let reached = distance <= self.tolerance && slow;
         let collided = self.map.as_ref().is_some_and(|m| m.in_collision(self.robot.position()));
         let ends = self.settings.hazards.is_some_and(|t| t.collision_ends);
         let terminal = reached || (collided && ends);
@@ -523,6 +526,21 @@ mod tests {
                 assert!(map.nearest_hazard(p).is_some_and(|(_, d)| d > clearance), "{p:?}");
             }
         }
+    }
+
+    #[test]
+    fn arrival_step_withholds_arrival_at_speed() {
+        let mut s = settings(RobotKind::Sweeping);
+        s.goals.arrival_step = Some(0.005);
+        let mut env = GoalEnv::new(RobotKind::Sweeping, s);
+        env.reset(&mut ChaCha8Rng::seed_from_u64(3));
+        let p = env.robot.position();
+        env.set_goal([p[0] + 0.05, p[1]]);
+        let fast = env.step(&[1.0, 0.0]);
+        assert!(fast.distance <= 0.1 && !fast.reached && !fast.done, "{fast:?}");
+        let slow = env.step(&[0.3, 0.0]);
+        assert!(slow.reached && slow.terminal, "{slow:?}");
+        assert!(slow.reward > 20.0, "the bonus is paid: {}", slow.reward);
     }
 
     #[test]
