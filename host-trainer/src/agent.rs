@@ -40,29 +40,6 @@ pub struct UpdateStats {
     pub alpha_on: bool,
 }
 
-/// The settings an update needs, copied out of the run's configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct UpdateSettings {
-    /// Discount.
-    pub gamma: f32,
-    /// Polyak rate.
-    pub tau: f32,
-    /// Minimum of two critics.
-    pub twin_critics: bool,
-    /// Critic updates per policy update.
-    pub policy_delay: usize,
-    /// Target smoothing noise.
-    pub target_noise: f32,
-    /// Its clip.
-    pub target_noise_clip: f32,
-    /// Weight of the Lyapunov-Q.
-    pub alpha: f32,
-    /// α only once the batch-mean Q is positive.
-    pub alpha_gate: bool,
-    /// Policy loss on the target critic.
-    pub actor_target_critics: bool,
-}
-
 /// All networks, optimisers and the input scaling of one run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Agent {
@@ -77,7 +54,8 @@ pub struct Agent {
     critic_opts: Vec<Adam>,
     /// V and the Lyapunov-Q (co-learning only).
     pub tnlf: Option<Tnlf>,
-    settings: UpdateSettings,
+    /// The run's settings; an update reads the discount, the TD3 options and α.
+    config: TrainConfig,
     /// Updates done.
     pub updates: u64,
     /// α has been switched on (it stays on).
@@ -137,17 +115,7 @@ impl Agent {
             critic_targets: critics.clone(),
             critics,
             tnlf,
-            settings: UpdateSettings {
-                gamma: config.gamma,
-                tau: config.tau,
-                twin_critics: config.twin_critics,
-                policy_delay: config.policy_delay,
-                target_noise: config.target_noise,
-                target_noise_clip: config.target_noise_clip,
-                alpha: config.alpha,
-                alpha_gate: config.alpha_gate,
-                actor_target_critics: config.actor_target_critics,
-            },
+            config: config.clone(),
             updates: 0,
             alpha_on: false,
             rng,
@@ -173,16 +141,16 @@ impl Agent {
         let nnext = self.norm.apply(&batch.next_obs);
         let (critic_loss, mean_q) = self.update_critics(batch, &nobs, &nnext);
         let tnlf = self.tnlf.as_mut().map(|t| t.update(&nobs, &batch.action, &nnext));
-        if self.settings.alpha_gate {
+        if self.config.alpha_gate {
             self.alpha_on |= mean_q > 0.0;
         } else {
             self.alpha_on = true;
         }
         self.updates += 1;
         let mut actor_loss = f32::NAN;
-        if self.updates.is_multiple_of(self.settings.policy_delay as u64) {
+        if self.updates.is_multiple_of(self.config.policy_delay as u64) {
             actor_loss = self.update_actor(&nobs);
-            let tau = self.settings.tau;
+            let tau = self.config.tau;
             self.actor_target.polyak_from(&self.actor, tau);
             for (t, c) in self.critic_targets.iter_mut().zip(&self.critics) {
                 t.polyak_from(c, tau);
@@ -202,13 +170,11 @@ impl Agent {
 
     fn td_target(&mut self, batch: &Batch, nnext: &Matrix) -> Matrix {
         let mut next_action = self.actor_target.forward(nnext);
-        let s = self.settings;
-        if s.target_noise > 0.0 {
-            let normal = Normal::new(0.0f32, s.target_noise).expect("positive noise scale");
+        let (noise, clip) = (self.config.target_noise, self.config.target_noise_clip);
+        if noise > 0.0 {
+            let normal = Normal::new(0.0f32, noise).expect("positive noise scale");
             for a in &mut next_action.data {
-                let e =
-                    normal.sample(&mut self.rng).clamp(-s.target_noise_clip, s.target_noise_clip);
-                *a = (*a + e).clamp(-1.0, 1.0);
+                *a = (*a + normal.sample(&mut self.rng).clamp(-clip, clip)).clamp(-1.0, 1.0);
             }
         }
         let input = concat(nnext, &next_action);
@@ -219,7 +185,7 @@ impl Agent {
         }
         for ((y, &r), &done) in q.data.iter_mut().zip(&batch.reward.data).zip(&batch.terminal.data)
         {
-            *y = r + s.gamma * (1.0 - done) * *y;
+            *y = r + self.config.gamma * (1.0 - done) * *y;
         }
         q
     }
@@ -266,15 +232,14 @@ impl Agent {
         let action = self.actor.forward_train(nobs, &mut tape).clone();
         let input = concat(nobs, &action);
         let mut da = Matrix::zeros(action.rows, action.cols);
-        let critic = if self.settings.actor_target_critics {
+        let critic = if self.config.actor_target_critics {
             &self.critic_targets[0]
         } else {
             &self.critics[0]
         };
         let mut loss = Self::action_grad(critic, &input, -1.0, nobs.cols, &mut da);
         if let (Some(t), true) = (&self.tnlf, self.alpha_on) {
-            loss +=
-                Self::action_grad(&t.lq_target, &input, self.settings.alpha, nobs.cols, &mut da);
+            loss += Self::action_grad(&t.lq_target, &input, self.config.alpha, nobs.cols, &mut da);
         }
         let mut grads = Grads::zeros_like(&self.actor);
         self.actor.backward(&tape, &da, &mut grads, None);
