@@ -46,7 +46,7 @@ fn table(c: &mut Criterion) {
     let mut group = c.benchmark_group("radius_table");
     group.sample_size(10);
     group.bench_function("point_64x1024", |b| {
-        b.iter(|| build_table(&v, &q, &bx, 0.01, config).expect("table"));
+        b.iter(|| build_table(&v, &q, &bx, 0.01, &[], config).expect("table"));
     });
     group.finish();
 }

@@ -54,7 +54,8 @@ pub struct Agent {
     critic_opts: Vec<Adam>,
     /// V and the Lyapunov-Q (co-learning only).
     pub tnlf: Option<Tnlf>,
-    /// The run's settings; an update reads the discount, the TD3 options and α.
+    /// The run's settings; an update reads the discount, the TD3 options and α (`--resume
+    /// --steps` changes only the trainer's copy: the agent reads no run-length field).
     config: TrainConfig,
     /// Updates done.
     pub updates: u64,

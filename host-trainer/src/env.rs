@@ -541,6 +541,12 @@ mod tests {
         let slow = env.step(&[0.3, 0.0]);
         assert!(slow.reached && slow.terminal, "{slow:?}");
         assert!(slow.reward > 20.0, "the bonus is paid: {}", slow.reward);
+        // Without the option the same fast step arrives.
+        let mut env = GoalEnv::new(RobotKind::Sweeping, settings(RobotKind::Sweeping));
+        env.reset(&mut ChaCha8Rng::seed_from_u64(3));
+        let p = env.robot.position();
+        env.set_goal([p[0] + 0.05, p[1]]);
+        assert!(env.step(&[1.0, 0.0]).reached);
     }
 
     #[test]

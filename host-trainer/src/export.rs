@@ -78,6 +78,8 @@ pub struct Certified {
     pub box_error: QuantError,
     /// Errors over the calibration states.
     pub calib_error: QuantError,
+    /// Errors over states on the box's faces ([`StateBox::sample_faces`]).
+    pub face_error: QuantError,
     /// monitor-core's analytic activation-rounding bound of V.
     pub rounding_bound: f32,
     /// The table.
@@ -119,19 +121,21 @@ pub fn export_bundle(
     calibration.data.extend(&calib.data);
     let mut arrays =
         quantize_model(v, policy, &state_box, &calibration, geometry, config.quantize)?;
-    let (box_error, calib_error, rounding_bound) = {
+    let (box_error, face_error, calib_error, rounding_bound) = {
         let q = QuantEval::new(&arrays)?;
         let calib_in_box = clamp_rows(calib, &state_box);
         (
-            measure_box(&q, v, policy, &state_box, config)?,
+            measure_box(&q, v, policy, &state_box, config, Draw::Uniform)?,
+            measure_box(&q, v, policy, &state_box, config, Draw::Faces)?,
             measure(&q, v, policy, &calib_in_box)?,
             rounding_bound(&arrays.lyapunov),
         )
     };
-    let bound = config.bound_factor * box_error.v_max.max(calib_error.v_max);
+    let worst = box_error.v_max.max(face_error.v_max).max(calib_error.v_max);
+    let bound = config.bound_factor * worst;
     let q = QuantEval::new(&arrays)?;
     let started = Instant::now();
-    let table = build_table(v, &q, &state_box, bound, config.table)?;
+    let table = build_table(v, &q, &state_box, bound, sink, config.table)?;
     let table_seconds = started.elapsed().as_secs_f64();
     let started = Instant::now();
     let check = CheckConfig::for_total(
@@ -140,7 +144,7 @@ pub fn export_bundle(
         config.check_draw_factor,
         config.seed ^ 0xC4EC,
     );
-    let checks = check_table(v, &state_box, sink, &table, check);
+    let checks = check_table(v, &q, &state_box, sink, &table, check)?;
     let check_seconds = started.elapsed().as_secs_f64();
     drop(q);
     arrays.set_table(&table.keys, &table.radii);
@@ -151,6 +155,7 @@ pub fn export_bundle(
         state_box,
         box_error,
         calib_error,
+        face_error,
         rounding_bound,
         table,
         checks,
@@ -159,21 +164,35 @@ pub fn export_bundle(
     })
 }
 
-/// Errors over `config.error_samples` uniform box states, in parallel batches.
+/// How [`measure_box`] draws its states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Draw {
+    Uniform,
+    Faces,
+}
+
+/// Errors over `config.error_samples` box states drawn as `draw` says, in
+/// parallel batches.
 fn measure_box(
     q: &QuantEval<'_>,
     v: &Mlp,
     policy: &Mlp,
     bx: &StateBox,
     config: &ExportConfig,
+    draw: Draw,
 ) -> Result<QuantError, CertifyError> {
     let batches = config.error_samples.div_ceil(ERROR_BATCH);
+    let stream = if draw == Draw::Uniform { 0xE000 } else { 0xF000_0000 };
     (0..batches)
         .into_par_iter()
         .map(|i| {
-            let mut rng = ChaCha8Rng::seed_from_u64(config.seed.wrapping_add(0xE000 + i as u64));
+            let mut rng = ChaCha8Rng::seed_from_u64(config.seed.wrapping_add(stream + i as u64));
             let rows = ERROR_BATCH.min(config.error_samples - i * ERROR_BATCH);
-            measure(q, v, policy, &bx.sample_matrix(&mut rng, rows))
+            let x = match draw {
+                Draw::Uniform => bx.sample_matrix(&mut rng, rows),
+                Draw::Faces => bx.sample_faces(&mut rng, rows),
+            };
+            measure(q, v, policy, &x)
         })
         .try_reduce(QuantError::default, |a, b| Ok(a.merge(b)))
 }

@@ -22,9 +22,10 @@
 //! 1. The extremes of `V_q` over the box (the values the monitor can look
 //!    up): gradient ascent and descent on `V_f` from random starts, then
 //!    `V_q` at the end points.
-//! 2. Keys `C^1 < … < C^N`, geometric in `C − V_min` from `C^1 = V_min + b`
-//!    (the sink itself, `V_q ≈ V_min`, gets key 1 after the monitor adds `b`)
-//!    to `C^N = V_max + b` (every box state gets a key).
+//! 2. Keys `C^1 < … < C^N`, geometric in `C − V_q(s_o)` from
+//!    `C^1 = V_q(s_o) + b` (the sink itself gets key 1 after the monitor adds
+//!    `b`, and so does every state with `V_q` below the sink's) to
+//!    `C^N = V_max + b` (every box state gets a key).
 //! 3. For each key, [`TableConfig::starts`] searches of Eq. 8–9 on `V_f`, all
 //!    keys in one batch. Row targets spread over `C ± b` so that end points
 //!    land on both sides of the boundary of `L_f(C)`.
@@ -100,16 +101,18 @@ pub struct Table {
 }
 
 /// Builds the table of `v` (float) and `q` (its int8 form) over `bx`, for a
-/// V error bound `bound`.
+/// V error bound `bound`; `sink` is the training sink `s_o` (empty: none),
+/// whose `V_q` the keys start from.
 ///
 /// # Errors
-/// [`CertifyError::Input`] if a box state does not quantize,
+/// [`CertifyError::Input`] if a box state or the sink does not quantize,
 /// [`CertifyError::Table`] for fewer than two keys or a degenerate V.
 pub fn build_table(
     v: &Mlp,
     q: &QuantEval<'_>,
     bx: &StateBox,
     bound: f32,
+    sink: &[f32],
     config: TableConfig,
 ) -> Result<Table, CertifyError> {
     if config.keys < 2 || config.starts == 0 {
@@ -121,7 +124,8 @@ pub fn build_table(
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut pool = Pool::default();
     let (v_min, v_max) = extremes(v, q, bx, &mut rng, config, &mut pool)?;
-    let keys = make_keys(v_min, v_max, bound, config.keys)?;
+    let floor = if sink.is_empty() { v_min } else { q.value(sink)?.max(v_min) };
+    let keys = make_keys(floor, v_max, bound, config.keys)?;
     let beta = config.beta * bx.max_goal_norm() / (v_max - v_min);
     let rows = config.keys * config.starts;
     let levels: Vec<f32> = (0..rows)
@@ -161,20 +165,20 @@ fn extremes(
     Ok(range)
 }
 
-/// Keys geometric in `C − v_min` from `v_min + bound` to `v_max + bound`.
+/// Keys geometric in `C − floor` from `floor + bound` to `v_max + bound`.
 ///
 /// # Errors
 /// [`CertifyError::Table`] for an empty or non-finite range of V.
-pub fn make_keys(v_min: f32, v_max: f32, bound: f32, n: usize) -> Result<Vec<f32>, CertifyError> {
-    let (first, last) = (bound.max(1e-6 * (v_max - v_min)), v_max + bound - v_min);
+pub fn make_keys(floor: f32, v_max: f32, bound: f32, n: usize) -> Result<Vec<f32>, CertifyError> {
+    let (first, last) = (bound.max(1e-6 * (v_max - floor)), v_max + bound - floor);
     if last.is_nan() || last <= first || n < 2 {
         return Err(CertifyError::Table(format!(
-            "no keys between V_min {v_min} + bound {bound} and V_max {v_max} + bound"
+            "no keys between {floor} + bound {bound} and V_max {v_max} + bound"
         )));
     }
     let ratio = (f64::from(last) / f64::from(first)).powf(1.0 / (n - 1) as f64);
     let keys = (0..n)
-        .map(|i| v_min + (f64::from(first) * ratio.powi(i as i32)) as f32)
+        .map(|i| floor + (f64::from(first) * ratio.powi(i as i32)) as f32)
         .collect::<Vec<_>>();
     if keys.windows(2).any(|w| w[1] <= w[0]) {
         return Err(CertifyError::Table(format!(

@@ -28,7 +28,7 @@ fn sweeping_export_round_trips_through_the_bundle() {
     let bx = StateBox::new(vec![-g, -g], vec![g, g]).expect("box");
     let calib = bx.sample_matrix(&mut ChaCha8Rng::seed_from_u64(1), 1000);
     let c = export_bundle(&v, &pi, &[0.0; 2], &calib, bx, spec.geometry, &small()).expect("export");
-    assert_eq!(c.checks.iter().map(|k| k.violations).sum::<usize>(), 0);
+    assert_eq!(c.checks.iter().map(|k| k.violations + k.bound_misses).sum::<usize>(), 0);
     assert!(c.arrays.v_error_bound > 0.0 && c.arrays.v_error_bound < 0.01);
     let names = spec.observation_names();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
@@ -58,7 +58,7 @@ fn point_shaped_random_net_has_no_violation() {
     let c = export_bundle(&v, &pi, &[], &calib, bx, spec.geometry, &small()).expect("export");
     let accepted: usize = c.checks.iter().map(|k| k.accepted).sum();
     assert!(accepted > 10_000, "only {accepted} states inside the level sets");
-    let violations: usize = c.checks.iter().map(|k| k.violations).sum();
+    let violations: usize = c.checks.iter().map(|k| k.violations + k.bound_misses).sum();
     assert_eq!(violations, 0, "{}", table_csv(&c));
     assert!(c.table.radii.windows(2).all(|w| w[1] >= w[0]));
 }

@@ -13,6 +13,7 @@ use host_trainer::radius::search::AscentConfig;
 use host_trainer::radius::{Table, TableConfig, build_table, make_keys};
 use model_bundle::ModelArrays;
 use monitor_core::Geometry;
+use monitor_core::{LeSlice, RadiusTable};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -62,7 +63,7 @@ fn exact_radius(c: f32) -> f32 {
 
 fn table(s: &Sweeping) -> Table {
     let q = QuantEval::new(&s.arrays).expect("valid");
-    build_table(&s.v, &q, &s.bx, s.bound, small_config()).expect("table")
+    build_table(&s.v, &q, &s.bx, s.bound, &[0.0; 2], small_config()).expect("table")
 }
 
 #[test]
@@ -97,16 +98,56 @@ fn sweeping_radii_cover_the_l1_ball_and_stay_close() {
 fn independent_check_finds_no_violation_and_catches_a_shrunk_table() {
     let s = sweeping();
     let mut t = table(&s);
+    let q = QuantEval::new(&s.arrays).expect("valid");
     let config = CheckConfig::for_total(200_000, t.keys.len(), 64, 7);
-    let checks = check_table(&s.v, &s.bx, &[0.0; 2], &t, config);
+    let checks = check_table(&s.v, &q, &s.bx, &[0.0; 2], &t, config).expect("check");
     let accepted: usize = checks.iter().map(|c| c.accepted).sum();
     assert!(accepted >= 200_000, "accepted {accepted}");
-    assert_eq!(checks.iter().map(|c| c.violations).sum::<usize>(), 0);
-    // A table 10 % too small must be caught.
+    assert_eq!(checks.iter().map(|c| c.violations + c.bound_misses).sum::<usize>(), 0);
+    // A bound a quarter of the stored one must be caught ...
+    let mut small = t.clone();
+    small.bound *= 0.25;
+    let checks = check_table(&s.v, &q, &s.bx, &[0.0; 2], &small, config).expect("check");
+    let misses: usize = checks.iter().map(|c| c.bound_misses).sum();
+    assert!(misses > 1000, "a quarter bound passed with {misses} misses");
+    // ... and a table 10 % too small.
     t.radii.iter_mut().for_each(|r| *r *= 0.9);
-    let checks = check_table(&s.v, &s.bx, &[0.0; 2], &t, config);
+    let checks = check_table(&s.v, &q, &s.bx, &[0.0; 2], &t, config).expect("check");
     let violations: usize = checks.iter().map(|c| c.violations).sum();
     assert!(violations > 1000, "a shrunk table passed with {violations} violations");
+}
+
+#[test]
+fn the_monitors_lookup_lands_in_a_key_whose_level_set_and_circle_hold_the_state() {
+    let s = sweeping();
+    let t = table(&s);
+    let q = QuantEval::new(&s.arrays).expect("valid");
+    let bytes = |x: &[f32]| x.iter().flat_map(|k| k.to_le_bytes()).collect::<Vec<u8>>();
+    let (keys, radii) = (bytes(&t.keys), bytes(&t.radii));
+    let lookup = RadiusTable::new(LeSlice::new(&keys), LeSlice::new(&radii));
+    let x = s.bx.sample_matrix(&mut ChaCha8Rng::seed_from_u64(21), 100_000);
+    let (v_f, v_q) = (s.v.forward(&x), q.values(&x).expect("in box"));
+    let mut looked_up = 0;
+    for (r, row) in x.data.chunks_exact(2).enumerate() {
+        let Some(level) = lookup.lookup(v_q[r], t.bound) else { continue };
+        let k = usize::from(level.index);
+        assert!(
+            v_f.data[r] <= t.keys[k],
+            "state {row:?}: V_f {} above its key {}",
+            v_f.data[r],
+            t.keys[k]
+        );
+        assert!(
+            row[0].hypot(row[1]) <= level.radius,
+            "state {row:?} outside radius {}",
+            level.radius
+        );
+        looked_up += 1;
+    }
+    assert!(looked_up > 90_000, "only {looked_up} states got a key");
+    // The sink gets the first key.
+    let sink = lookup.lookup(q.value(&[0.0, 0.0]).expect("sink"), t.bound).expect("a key");
+    assert_eq!(sink.index, 0);
 }
 
 #[test]

@@ -94,13 +94,17 @@ fn main() -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("results/certify-{}", args.robot)));
     write_report(&certified, args.robot.name(), &command, &stem)?;
     let violations: usize = certified.checks.iter().map(|c| c.violations).sum();
+    let misses: usize = certified.checks.iter().map(|c| c.bound_misses).sum();
     println!(
-        "{}: bound {:.5}, table in {:.2} s, check violations {violations}, report {}.md",
+        "{}: bound {:.5}, table in {:.2} s, check violations {violations}, bound misses {misses}, report {}.md",
         args.robot,
         certified.table.bound,
         certified.table_seconds,
         stem.display()
     );
+    if violations + misses > 0 {
+        bail!("the independent check failed: no bundle written (the report says where)");
+    }
     if let Some(out) = &args.out {
         let names = spec.observation_names();
         let names: Vec<&str> = names.iter().map(String::as_str).collect();

@@ -13,14 +13,16 @@ pub fn table_csv(c: &Certified) -> String {
         let t = &c.table;
         let _ = writeln!(
             out,
-            "{k},{},{},{},{},{},{},{:.4}",
+            "{k},{},{},{},{},{},{},{:.4},{},{}",
             t.keys[k],
             t.raw[k],
             t.radii[k],
             check.draws,
             check.accepted,
             check.violations,
-            check.worst_ratio
+            check.worst_ratio,
+            check.evaluated_q,
+            check.bound_misses
         );
     }
     out
@@ -47,7 +49,12 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
         md,
         "| states | max abs V_q - V_f | mean | max action error | mean |\n|---|---|---|---|---|"
     );
-    for (name, e) in [("uniform box", &c.box_error), ("calibration", &c.calib_error)] {
+    let rows = [
+        ("uniform box", &c.box_error),
+        ("box faces", &c.face_error),
+        ("calibration", &c.calib_error),
+    ];
+    for (name, e) in rows {
         let _ = writeln!(
             md,
             "| {name} ({}) | {:.5} | {:.5} | {:.4} | {:.4} |",
@@ -83,10 +90,12 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
     let worst = c.checks.iter().map(|k| k.worst_ratio).fold(0.0, f32::max);
     let _ = writeln!(
         md,
-        "| {} | {} | {} | {worst:.4} |",
+        "| {} | {} | {} | {worst:.4} | {} | {} |",
         sum(|k| k.draws),
         sum(|k| k.accepted),
-        sum(|k| k.violations)
+        sum(|k| k.violations),
+        sum(|k| k.evaluated_q),
+        sum(|k| k.bound_misses)
     );
     let _ = writeln!(
         md,

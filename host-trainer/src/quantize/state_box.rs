@@ -148,6 +148,24 @@ impl StateBox {
         }
     }
 
+    /// `rows` states with each coordinate on a face of the box (`lo` or `hi`,
+    /// one chance in four each) or uniform between: in 14 or 26 dimensions
+    /// uniform draws almost never come near the corners, where the int8 error
+    /// of V can peak.
+    pub fn sample_faces(&self, rng: &mut impl Rng, rows: usize) -> Matrix {
+        let mut m = self.sample_matrix(rng, rows);
+        for row in m.data.chunks_exact_mut(self.dims()) {
+            for ((v, &l), &h) in row.iter_mut().zip(&self.lo).zip(&self.hi) {
+                match rng.random_range(0..4u8) {
+                    0 => *v = l,
+                    1 => *v = h,
+                    _ => {}
+                }
+            }
+        }
+        m
+    }
+
     /// `rows` states drawn uniformly from the box.
     pub fn sample_matrix(&self, rng: &mut impl Rng, rows: usize) -> Matrix {
         let mut m = Matrix::zeros(rows, self.dims());

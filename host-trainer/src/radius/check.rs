@@ -3,8 +3,12 @@
 //! [`crate::radius`]), counting the states whose goal vector lies beyond the
 //! radius.
 //!
-//! It shares nothing with the search but the network: states are drawn at
-//! random, not optimised.
+//! It shares nothing with the search but the networks: states are drawn at
+//! random, not optimised. It also tests the premise of the lookup, that the
+//! int8 V is within the stored bound `b` of the float V: a drawn state with
+//! `V_f − V_q > b` is a bound miss (the monitor could give it a key below its
+//! own `V_f`). `V_q` is computed for draws with `V_f ≤ C^k + 4b`: a miss among
+//! the others would need an error above `3b`.
 //!
 //! # Proposal
 //! A third of the draws are uniform over the box. The second third shrink the
@@ -20,7 +24,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::export::error::CertifyError;
 use crate::nn::{Matrix, Mlp};
+use crate::quantize::eval::QuantEval;
 use crate::quantize::state_box::StateBox;
 use crate::radius::Table;
 
@@ -62,39 +68,49 @@ pub struct KeyCheck {
     pub violations: usize,
     /// Largest `‖d_g‖ / r` over the accepted states.
     pub worst_ratio: f32,
+    /// States whose `V_q` was computed.
+    pub evaluated_q: usize,
+    /// Of those, states with `V_f − V_q` above the bound `b`.
+    pub bound_misses: usize,
 }
 
 /// Checks every key of `table` in parallel; `sink` is the training sink
 /// `s_o`, the centre of the adaptive draws.
+///
+/// # Errors
+/// [`CertifyError::Input`] if a drawn state does not quantize.
 pub fn check_table(
     v: &Mlp,
+    q: &QuantEval<'_>,
     bx: &StateBox,
     sink: &[f32],
     table: &Table,
     config: CheckConfig,
-) -> Vec<KeyCheck> {
-    let key = |k| KeySet { key: table.keys[k], radius: table.radii[k] };
+) -> Result<Vec<KeyCheck>, CertifyError> {
+    let key = |k| KeySet { key: table.keys[k], radius: table.radii[k], bound: table.bound };
     (0..table.keys.len())
         .into_par_iter()
-        .map(|k| check_key(v, bx, sink, key(k), config, config.seed.wrapping_add(k as u64)))
+        .map(|k| check_key(v, q, bx, sink, key(k), config, config.seed.wrapping_add(k as u64)))
         .collect()
 }
 
-/// One key's level and radius.
+/// One key's level and radius, and the V error bound.
 #[derive(Debug, Clone, Copy)]
 struct KeySet {
     key: f32,
     radius: f32,
+    bound: f32,
 }
 
 fn check_key(
     v: &Mlp,
+    q: &QuantEval<'_>,
     bx: &StateBox,
     sink: &[f32],
     set: KeySet,
     config: CheckConfig,
     seed: u64,
-) -> KeyCheck {
+) -> Result<KeyCheck, CertifyError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut shrunk = bx.clone();
     for i in 0..2 {
@@ -113,7 +129,7 @@ fn check_key(
                 _ => {}
             }
         }
-        let adaptive = count_batch(v, &x, set, &mut out);
+        let adaptive = count_batch(v, q, &x, set, &mut out)?;
         let share = adaptive as f32 / (BATCH / 3) as f32;
         if share < SHRINK_BELOW {
             alpha *= 0.5;
@@ -121,17 +137,33 @@ fn check_key(
             alpha = (alpha * 1.5).min(1.0);
         }
     }
-    out
+    Ok(out)
 }
 
 /// Adds one batch to `out`; returns how many adaptive draws landed in `L_f`.
-fn count_batch(v: &Mlp, x: &Matrix, set: KeySet, out: &mut KeyCheck) -> usize {
+fn count_batch(
+    v: &Mlp,
+    q: &QuantEval<'_>,
+    x: &Matrix,
+    set: KeySet,
+    out: &mut KeyCheck,
+) -> Result<usize, CertifyError> {
     let v_f = v.forward(x);
+    let near: Vec<usize> =
+        (0..x.rows).filter(|&r| v_f.data[r] <= set.key + 4.0 * set.bound).collect();
+    let mut subset = Matrix::zeros(near.len(), x.cols);
+    for (i, &r) in near.iter().enumerate() {
+        subset.row_mut(i).copy_from_slice(x.row(r));
+    }
+    let v_q = q.values(&subset)?;
+    out.evaluated_q += near.len();
     let mut adaptive = 0;
-    for (r, row) in x.data.chunks_exact(x.cols).enumerate() {
+    for (&r, &vq) in near.iter().zip(&v_q) {
+        out.bound_misses += usize::from(v_f.data[r] - vq > set.bound);
         if v_f.data[r] > set.key {
             continue;
         }
+        let row = x.row(r);
         let norm = row[0].hypot(row[1]);
         out.accepted += 1;
         out.violations += usize::from(norm > set.radius);
@@ -139,7 +171,7 @@ fn count_batch(v: &Mlp, x: &Matrix, set: KeySet, out: &mut KeyCheck) -> usize {
         adaptive += usize::from(r % 3 == 2);
     }
     out.draws += x.rows;
-    adaptive
+    Ok(adaptive)
 }
 
 /// The box of half-size `alpha` (in box half-widths) around `sink`, clamped

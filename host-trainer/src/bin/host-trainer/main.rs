@@ -416,7 +416,8 @@ fn compare_quantized(path: &Path, data: &Rollouts, v: Option<&Mlp>, sink: &[f32]
         data.obs.rows,
         path.display()
     );
-    println!("int8 V:");
+    let ties = vs.iter().zip(&vn).filter(|(a, b)| a == b).count();
+    println!("int8 V ({ties} transitions with V(s') = V(s), counted as no decrease):");
     print_measures(None, Some(&quality_of(&vs, &vn, q.value(sink)?)));
     if let Some(v) = v {
         let rows = |m: &Matrix| {
@@ -425,7 +426,7 @@ fn compare_quantized(path: &Path, data: &Rollouts, v: Option<&Mlp>, sink: &[f32]
             v.forward(&out).data
         };
         let at_sink = v.forward(&Matrix::from_rows(1, sink.len(), sink.to_vec())).data[0];
-        println!("float V, same transitions:");
+        println!("float V, the same transitions:");
         print_measures(None, Some(&quality_of(&rows(&data.obs), &rows(&data.next_obs), at_sink)));
     }
     Ok(())
