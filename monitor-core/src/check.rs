@@ -20,13 +20,17 @@
 //!   longer be evaluated (the goal vector to the sink left its quantization
 //!   range) counts as a rise. Each int8 value
 //!   is within `b` of the `f32` network, so at `v_rise_bounds ≥ 2` an alarm
-//!   means the `f32` V rose too.
+//!   means the `f32` V rose too. The converse does not hold: a quiet check
+//!   lets `V_q` rise by up to the tolerance, past the key that certified the
+//!   circle (the table covers `{V_f ≤ C}` of each key `C`), so this check does
+//!   not keep the robot inside the circle; the next one does.
 //! - **Outside the certified circle** ([`Alarms::OUTSIDE_CIRCLE`]): the robot
 //!   is farther from the sink than the circle that the previous step tested
 //!   against the hazards, `max(r, d)` with `r` the table radius and `d` the
 //!   robot's distance then (see [`crate::geometry`]). The test is
 //!   `d_now² > max(r², d²)`, in squared distances, no square root. Outside
-//!   that circle the hazard test no longer covers the robot.
+//!   that circle the hazard test no longer covers the robot. It is the
+//!   geometric guard of the checks: with a learned V, keep it on.
 //! - **Frozen position** ([`Alarms::POSITION_FROZEN`]): the position reading
 //!   has been bit-identical (both coordinates' `f32` bits) for
 //!   `frozen_steps` consecutive steps, each after a step whose action
