@@ -37,7 +37,11 @@ fn sweeping_export_round_trips_through_the_bundle() {
     let bytes = bundle.encode().expect("encodes");
     assert_eq!(OwnedBundle::decode(&bytes).expect("decodes"), bundle);
     assert_eq!(table_csv(&c).lines().count(), 33);
-    assert!(summary_markdown(&c, "sweeping", "test").contains("## Independent check"));
+    let md = summary_markdown(&c, "sweeping", "test");
+    let check = md.split("## Independent check").nth(1).expect("the check section");
+    let rows: Vec<usize> =
+        check.lines().filter(|l| l.starts_with('|')).map(|l| l.matches('|').count()).collect();
+    assert!(rows.len() == 3 && rows.iter().all(|&n| n == rows[0]), "columns per row {rows:?}");
 }
 
 #[test]

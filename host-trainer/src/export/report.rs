@@ -85,8 +85,10 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
         t.radii[t.radii.len() - 1]
     );
     let _ = writeln!(md, "## Independent check\n");
-    let _ =
-        writeln!(md, "| draws | in L_f(C) | violations | worst norm/radius |\n|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| draws | in L_f(C) | violations | worst norm/radius | V_q evaluated | V_f − V_q > b |\n|---|---|---|---|---|---|"
+    );
     let worst = c.checks.iter().map(|k| k.worst_ratio).fold(0.0, f32::max);
     let _ = writeln!(
         md,
