@@ -57,6 +57,10 @@ struct Args {
     /// Hidden-layer output scale over the largest calibration activation.
     #[arg(long, default_value_t = 1.1)]
     headroom: f32,
+    /// Padding of each intrinsic dimension of the input box beyond its visited range, as a
+    /// fraction of that range [default: the robot's, 0.25].
+    #[arg(long)]
+    box_margin: Option<f32>,
 }
 
 /// States of the visited range, as the calibration set.
@@ -77,7 +81,11 @@ fn main() -> Result<()> {
     config.table.starts = args.starts;
     config.table.seed = args.seed;
     let g = spec.goal_half_width;
-    let state_box = StateBox::from_ranges(&visited.0, &visited.1, g, spec.margin)?;
+    let margin = args.box_margin.unwrap_or(spec.margin);
+    if !(margin.is_finite() && margin >= 0.0) {
+        bail!("--box-margin {margin}: must be finite and non-negative");
+    }
+    let state_box = StateBox::from_ranges(&visited.0, &visited.1, g, margin)?;
     // Calibration: uniform over the visited range (the artifact keeps its
     // bounds, not the replay states themselves).
     let calib_box = StateBox::from_ranges(&visited.0, &visited.1, g, 0.0)?;
