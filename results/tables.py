@@ -48,10 +48,12 @@ PAPER_STEPS = {
 # The paper's Table III: co-learn and post-learn satisfaction, per cent.
 PAPER_T3 = {"sweeping": (99.67, 99.42), "point": (98.97, 96.77), "car": (97.06, 94.54)}
 # The rows of results/table3.csv that are the paper's comparison: the robot's training config
-# (for point, the settling one that ships), co-learned, and V post-learned on plain TD3.
-T3_ROWS = {"sweeping": ("colearn seed", "plain TD3 seed"),
-           "point": ("colearn settling seed", "plain TD3 settling seed"),
-           "car": ("colearn seed", "plain TD3 seed")}
+# (for point, the settling one that ships, and the same at 600 k steps), co-learned, and V
+# post-learned on plain TD3. Each entry: label, robot, co-learn prefix, post-learn prefix.
+T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
+           ("point", "point", "colearn settling seed", "plain TD3 settling seed"),
+           ("point, 600 k steps", "point", "colearn settling 600k seed", "plain TD3 settling 600k seed"),
+           ("car", "car", "colearn seed", "plain TD3 seed")]
 
 
 def table3():
@@ -64,9 +66,9 @@ def table3():
              "with its command, is in `results/table3.csv`; `results/training.md` tells the runs.",
              "", "| robot | co-learn, per seed | co-learn mean | post-learn, per seed | post-learn mean | max abs V(s_o) |",
              "|---|---|---|---|---|---|"]
-    for robot in ROBOTS:
+    for label, robot, *prefixes in T3_ROWS:
         picks = []
-        for phase, prefix in zip(("colearn", "postlearn"), T3_ROWS[robot]):
+        for phase, prefix in zip(("colearn", "postlearn"), prefixes):
             got = [r for r in rows if r["robot"] == robot and r["phase"] == phase
                    and r["controller"].startswith(prefix)]
             picks.append(sorted(got, key=lambda r: int(r["seed"])))
@@ -77,7 +79,7 @@ def table3():
             mean = f"**{statistics.fmean(sat):.3f} %** ({paper} %)" if sat else f"not run ({paper} %)"
             cells += [per_seed, mean]
         sink = max((float(r["abs_v_sink"]) for got in picks for r in got), default=float("nan"))
-        lines.append(f"| {robot} | " + " | ".join(cells) + f" | {sink:.2g} |")
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {sink:.2g} |")
     with open(os.path.join(HERE, "table3.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
 
