@@ -48,9 +48,10 @@ PAPER_STEPS = {
 # The paper's Table III: co-learn and post-learn satisfaction, per cent.
 PAPER_T3 = {"sweeping": (99.67, 99.42), "point": (98.97, 96.77), "car": (97.06, 94.54)}
 # The rows of results/table3.csv that are the paper's comparison: the robot's training config
-# (for point, the settling one that ships, and the same at 600 k steps), co-learned, and V
+# (for point, the settling one that ships), also at three times the steps, co-learned, and V
 # post-learned on plain TD3. Each entry: label, robot, co-learn prefix, post-learn prefix.
 T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
+           ("sweeping, 60 k steps", "sweeping", "colearn 60k seed", "plain TD3 60k seed"),
            ("point", "point", "colearn settling seed", "plain TD3 settling seed"),
            ("point, 600 k steps", "point", "colearn settling 600k seed", "plain TD3 settling 600k seed"),
            ("car", "car", "colearn seed", "plain TD3 seed")]
