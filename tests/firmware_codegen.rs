@@ -522,15 +522,18 @@ fn worst_case(scene: &SceneData, k: usize, out: &StepOutput, before: &Point) -> 
 fn search_worst_hazard() {
     let track = track_scene();
     let reading = readings(&track)[0];
+    let mut found = 0;
     for distance in (300..1200).step_by(5).map(|mm| mm as f32 / 1000.0) {
         for angle in (0..720).map(|half| (half as f32 * 0.5).to_radians()) {
             let hazard = [distance * angle.cos(), distance * angle.sin()];
             let first = step(WORST_START, &reading, "search");
             if try_worst_steps(&mut worst_path(), &worst_hazards(hazard), first).is_ok() {
                 println!("hazard {hazard:?}: {distance} m at {:.1}°", angle.to_degrees());
+                found += 1;
             }
         }
     }
+    assert!(found > 0, "no hazard position makes the worst case: widen the grid");
 }
 
 /// The point scenes, then the sweeping robot's.
