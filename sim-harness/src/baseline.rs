@@ -137,10 +137,9 @@ pub fn run_episode(
     let targets = match config.guidance {
         Guidance::Goal => vec![map.goal()],
         Guidance::Waypoints => {
-            let (planned, margin) =
-                plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
-            result.planner_margin = margin;
-            let Ok(path) = planned else {
+            let planned = plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
+            (result.planner_margin, result.passage) = (planned.margin, planned.passage);
+            let Ok(path) = planned.path else {
                 result.outcome = Outcome::PlanFailed;
                 return result;
             };

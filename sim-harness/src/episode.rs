@@ -8,6 +8,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::board::{Board, BoardMonitor, Hardware};
+use crate::map::passage::widest_passage;
 use crate::map::{Level, Map, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
 use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, plan};
@@ -30,7 +31,7 @@ pub struct EpisodeConfig {
     /// `None` keeps the planner's default. The monitor needs room to certify a
     /// circle, so a path that grazes the planner's minimum clearance makes it
     /// hold; where no path keeps the preferred margin, the planner retries
-    /// with half of it and then with none ([`MARGIN_FALLBACKS`]), so a
+    /// with the map's widest passage, half of that and none ([`margins`]), so a
     /// narrow map is still attempted rather than counted as a planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
@@ -56,9 +57,6 @@ pub enum EpisodeError {
         source: PathError,
     },
 }
-
-/// The fractions of the preferred planner margin tried in turn.
-pub const MARGIN_FALLBACKS: [f64; 3] = [1.0, 0.5, 0.0];
 
 /// The step budget of a level: `1000 · level²`.
 pub fn step_budget(level: Level) -> usize {
@@ -92,13 +90,13 @@ pub fn run_episode(
             generated.map
         }
     };
-    let (planned, margin) = plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
-    result.planner_margin = margin;
+    let planned = plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
+    (result.planner_margin, result.passage) = (planned.margin, planned.passage);
     if let Some(trace) = trace.as_deref_mut() {
-        let path = planned.as_ref().map(|p| p.points().to_vec()).unwrap_or_default();
+        let path = planned.path.as_ref().map(|p| p.points().to_vec()).unwrap_or_default();
         trace.push(TraceLine::Episode(header(&map, episode, seed, path)));
     }
-    let Ok(path) = planned else {
+    let Ok(path) = planned.path else {
         result.outcome = Outcome::PlanFailed;
         return Ok(result);
     };
@@ -115,30 +113,54 @@ pub fn run_episode(
     Ok(result)
 }
 
-/// The path of the largest margin in [`MARGIN_FALLBACKS`] that plans, and that margin; the
-/// last attempt's error if none does.
+/// The planner margins tried in turn when `preferred` is asked for: `preferred`; the
+/// lower bound of the map's widest passage `passage` where that is less (the widest margin
+/// a path is known to keep, so the monitor's circles get all the room the map has); half
+/// of the smaller of the two; none. The passage is rounded down to the millimetre, and
+/// repeats are dropped.
+pub fn margins(preferred: f64, passage: f64) -> Vec<f64> {
+    let widest = preferred.min((passage * 1000.0).floor().max(0.0) / 1000.0);
+    let mut tries = vec![preferred];
+    for m in [widest, 0.5 * widest, 0.0] {
+        if tries.last() != Some(&m) {
+            tries.push(m);
+        }
+    }
+    tries
+}
+
+/// What the planner found for an episode.
+pub(crate) struct Planned {
+    /// The path, or the last attempt's error.
+    pub path: Result<Path, PlanError>,
+    /// The margin of the last attempt: the path's, when there is one.
+    pub margin: f64,
+    /// The lower bound of the map's widest passage ([`widest_passage`]).
+    pub passage: f64,
+}
+
+/// The path of the first of [`margins`] that plans. Without a preferred margin the
+/// planner's default is the only try.
 pub(crate) fn plan_with_fallback(
     map: &Map,
     algorithm: Algorithm,
     planner_margin: Option<f64>,
     seed: u64,
-) -> (Result<Path, PlanError>, f64) {
+) -> Planned {
     let mut planner = PlannerConfig::for_map(map, algorithm);
-    let Some(preferred) = planner_margin else {
-        return (plan(map, &planner, stream(seed, 1)), planner.margin);
-    };
-    let mut last = None;
-    for fraction in MARGIN_FALLBACKS {
-        planner.margin = preferred * fraction;
-        match plan(map, &planner, stream(seed, 1)) {
-            Ok(path) => return (Ok(path), planner.margin),
-            Err(e) => last = Some(e),
-        }
-        if preferred == 0.0 {
+    let passage = widest_passage(map).lower;
+    let tries = planner_margin.map_or_else(Vec::new, |m| margins(m, passage));
+    let mut tries = tries.into_iter();
+    planner.margin = tries.next().unwrap_or(planner.margin);
+    let mut path = plan(map, &planner, stream(seed, 1));
+    for margin in tries {
+        if path.is_ok() {
             break;
         }
+        planner.margin = margin;
+        path = plan(map, &planner, stream(seed, 1));
     }
-    (Err(last.expect("at least one attempt")), planner.margin)
+    Planned { path, margin: planner.margin, passage }
 }
 
 fn run_loop(
@@ -228,5 +250,18 @@ fn record(
         status,
         action: d.action.as_slice().to_vec(),
         alarms: alarms.bits(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::margins;
+
+    #[test]
+    fn margins_fall_back_through_the_widest_passage() {
+        assert_eq!(margins(0.2, 0.5), [0.2, 0.1, 0.0]);
+        assert_eq!(margins(0.2, 0.1378), [0.2, 0.137, 0.0685, 0.0]);
+        assert_eq!(margins(0.2, -0.1), [0.2, 0.0]);
+        assert_eq!(margins(0.0, 0.3), [0.0]);
     }
 }

@@ -49,6 +49,9 @@ pub struct EpisodeResult {
     pub map_rejected_draws: u64,
     /// Planner clearance the path was found with, beyond robot and hazard radius (metres).
     pub planner_margin: f64,
+    /// Lower bound of the map's widest passage, the same kind of margin
+    /// ([`crate::map::passage`]); NaN when no map was planned on.
+    pub passage: f64,
 }
 
 impl Outcome {
@@ -81,6 +84,7 @@ impl EpisodeResult {
             path_length: 0.0,
             map_rejected_draws: 0,
             planner_margin: 0.0,
+            passage: f64::NAN,
         }
     }
 }
@@ -186,12 +190,12 @@ impl Summary {
 pub fn write_csv(out: &mut impl Write, results: &[EpisodeResult]) -> std::io::Result<()> {
     writeln!(
         out,
-        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,frozen_alarms,first_alarm"
+        "episode,seed,outcome,steps,holds,faults,path_length,map_rejected_draws,planner_margin,lyapunov_alarms,circle_alarms,frozen_alarms,first_alarm,passage"
     )?;
     for r in results {
         writeln!(
             out,
-            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{},{:.4}",
             r.episode,
             r.seed,
             r.outcome.name(),
@@ -204,7 +208,8 @@ pub fn write_csv(out: &mut impl Write, results: &[EpisodeResult]) -> std::io::Re
             r.lyapunov_alarms,
             r.circle_alarms,
             r.frozen_alarms,
-            r.first_alarm.map_or(String::new(), |s| s.to_string())
+            r.first_alarm.map_or(String::new(), |s| s.to_string()),
+            r.passage
         )?;
     }
     Ok(())

@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use sim_harness::map::passage::widest_passage;
 use sim_harness::map::{Bounds, Endpoint, Level, Map, Point};
 use sim_harness::planner::{Algorithm, Path, PlanError, PlannerConfig, Tree, plan, plan_with_tree};
 use sim_harness::robot::RobotKind;
@@ -324,5 +325,21 @@ fn measure_success_and_time() {
                 );
             }
         }
+    }
+}
+
+/// No path keeps more than the widest passage's upper bound, and the bracket is two grid
+/// half-diagonals wide (2 × 0.014 m for the point robot).
+#[test]
+fn no_path_is_wider_than_the_widest_passage() {
+    for seed in 0..8 {
+        let map = reference_map(RobotKind::Point, Level::ONE, seed);
+        let passage = widest_passage(&map);
+        assert!(passage.upper - passage.lower < 0.03, "seed {seed}: {passage:?}");
+        let mut config = PlannerConfig::for_map(&map, Algorithm::RrtStar);
+        config.margin = passage.upper + 1e-3;
+        assert!(plan(&map, &config, seed).is_err(), "seed {seed}: a path above {passage:?}");
+        config.margin = passage.lower - 0.02;
+        assert!(plan(&map, &config, seed).is_ok(), "seed {seed}: no path below {passage:?}");
     }
 }

@@ -25,6 +25,7 @@
 pub mod file;
 pub mod generate;
 pub mod geometry;
+pub mod passage;
 pub mod spec;
 mod validate;
 

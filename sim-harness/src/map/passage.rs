@@ -1,0 +1,194 @@
+//! The widest passage of a map: the largest margin, beyond robot radius + hazard radius,
+//! that some path from the start to the goal keeps from every hazard centre.
+//!
+//! It bounds what any monitor that holds rather than move uncertified can do on the map:
+//! a sink is certified only when its circle clears every hazard by the body clearance, so
+//! where the widest passage is narrower than the model's smallest certified circle the
+//! robot cannot cross, whatever its policy (`sim-harness passages` reports it per map).
+//!
+//! The search is a widest-path (maximin) Dijkstra over the cell centres of a grid,
+//! 8-connected, inside the map box. Clearance is 1-Lipschitz in the position, so the true
+//! value lies within `h/√2` of the grid's for a cell side `h` (every point of a grid edge,
+//! and every point of any path, is that close to a visited centre): [`Passage`] gives both
+//! sides of that interval. No library offers a maximin search on a clearance field; the
+//! heap-based one below is a dozen lines.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::{Map, Point, geometry};
+
+/// Cells per body clearance: 0.02 m for point and car, 0.01 m for sweeping, so the
+/// interval of a [`Passage`] is 1.4 % of the body clearance wide on each side.
+pub const CELLS_PER_CLEARANCE: f64 = 50.0;
+
+/// The widest passage's margin beyond the body clearance, in metres, as an interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Passage {
+    /// A path keeping at least this margin exists (the grid's path, edges included).
+    pub lower: f64,
+    /// No path keeps more.
+    pub upper: f64,
+}
+
+/// The widest passage of `map` at [`CELLS_PER_CLEARANCE`].
+pub fn widest_passage(map: &Map) -> Passage {
+    let body = map.robot().geometry().robot_radius + map.hazard_radius();
+    Grid::new(map, body / CELLS_PER_CLEARANCE).widest(map.start(), map.goal())
+}
+
+struct Grid<'a> {
+    hazards: &'a [Point],
+    body: f64,
+    lower: Point,
+    step: [f64; 2],
+    cols: usize,
+    rows: usize,
+}
+
+/// A heap entry: the bottleneck of the best path found to `cell`.
+#[derive(PartialEq)]
+struct Entry {
+    width: f64,
+    cell: usize,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.width.total_cmp(&other.width).then(other.cell.cmp(&self.cell))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl<'a> Grid<'a> {
+    fn new(map: &'a Map, cell: f64) -> Self {
+        let [w, h] = map.bounds().size();
+        // At most 4096 centres a side, so a tiny cell on a big map stays bounded.
+        let count = |len: f64| ((len / cell).ceil() as usize).clamp(1, 4095) + 1;
+        let (cols, rows) = (count(w), count(h));
+        Grid {
+            hazards: map.hazards(),
+            body: map.robot().geometry().robot_radius + map.hazard_radius(),
+            lower: map.bounds().lower,
+            step: [w / (cols - 1) as f64, h / (rows - 1) as f64],
+            cols,
+            rows,
+        }
+    }
+
+    fn margin(&self, p: Point) -> f64 {
+        let nearest =
+            self.hazards.iter().map(|&h| geometry::distance(h, p)).fold(f64::INFINITY, f64::min);
+        nearest - self.body
+    }
+
+    fn centre(&self, cell: usize) -> Point {
+        let (c, r) = (cell % self.cols, cell / self.cols);
+        [self.lower[0] + c as f64 * self.step[0], self.lower[1] + r as f64 * self.step[1]]
+    }
+
+    fn cell_of(&self, p: Point) -> usize {
+        let index = |i: usize, n: usize| {
+            (((p[i] - self.lower[i]) / self.step[i]).round().max(0.0) as usize).min(n - 1)
+        };
+        index(1, self.rows) * self.cols + index(0, self.cols)
+    }
+
+    fn neighbours(&self, cell: usize) -> impl Iterator<Item = usize> + '_ {
+        let (c, r) = ((cell % self.cols) as isize, (cell / self.cols) as isize);
+        (-1..=1).flat_map(move |dr| (-1..=1).map(move |dc| (c + dc, r + dr))).filter_map(
+            move |(c, r)| {
+                let inside =
+                    (0..self.cols as isize).contains(&c) && (0..self.rows as isize).contains(&r);
+                inside.then(|| r as usize * self.cols + c as usize)
+            },
+        )
+    }
+
+    /// Half the diagonal of a cell: how far any point is from its nearest centre.
+    fn slack(&self) -> f64 {
+        0.5 * self.step[0].hypot(self.step[1])
+    }
+
+    fn widest(&self, start: Point, goal: Point) -> Passage {
+        let ends = self.margin(start).min(self.margin(goal));
+        let grid = self.bottleneck(self.cell_of(start), self.cell_of(goal));
+        let slack = self.slack();
+        Passage { lower: grid.min(ends) - slack, upper: (grid + slack).min(ends) }
+    }
+
+    /// The maximin margin of a grid path from `from` to `to`.
+    fn bottleneck(&self, from: usize, to: usize) -> f64 {
+        let cells = self.cols * self.rows;
+        let mut best = vec![f64::NEG_INFINITY; cells];
+        // Each centre's margin once, though up to eight neighbours ask for it.
+        let mut margins = vec![f64::NAN; cells];
+        let mut margin = |cell: usize| {
+            if margins[cell].is_nan() {
+                margins[cell] = self.margin(self.centre(cell));
+            }
+            margins[cell]
+        };
+        let mut heap = BinaryHeap::new();
+        best[from] = margin(from);
+        heap.push(Entry { width: best[from], cell: from });
+        while let Some(Entry { width, cell }) = heap.pop() {
+            if cell == to {
+                return width;
+            }
+            if width < best[cell] {
+                continue;
+            }
+            for next in self.neighbours(cell) {
+                let through = width.min(margin(next));
+                if through > best[next] {
+                    best[next] = through;
+                    heap.push(Entry { width: through, cell: next });
+                }
+            }
+        }
+        f64::NEG_INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::Bounds;
+    use crate::robot::RobotKind;
+
+    fn map(hazards: Vec<Point>) -> Map {
+        let bounds = Bounds::square(2.0);
+        Map::new(RobotKind::Point, None, bounds, [-1.8, 0.0], [1.8, 0.0], hazards).unwrap()
+    }
+
+    #[test]
+    fn two_hazards_leave_the_gap_between_them() {
+        // A wall of hazards 0.7 m apart, but 1.4 m across the straight line: that gap keeps
+        // 0.7 − 0.5 = 0.2 m.
+        let wall = [0.7, 1.4, 2.0].iter().flat_map(|&y| [[0.0, y], [0.0, -y]]).collect();
+        let p = widest_passage(&map(wall));
+        assert!(p.lower <= 0.2 && 0.2 <= p.upper, "{p:?}");
+        assert!(p.upper - p.lower < 0.03, "{p:?}");
+    }
+
+    #[test]
+    fn a_wall_of_hazards_closes_the_map() {
+        let wall = (-5..=5).map(|i| [0.0, 0.4 * f64::from(i)]).collect();
+        let p = widest_passage(&map(wall));
+        assert!(p.upper < 0.0, "{p:?}");
+    }
+
+    #[test]
+    fn an_empty_map_is_bounded_by_nothing_but_the_box() {
+        let p = widest_passage(&map(vec![]));
+        assert_eq!(p.lower, f64::INFINITY);
+    }
+}
