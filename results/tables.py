@@ -136,6 +136,42 @@ def targets(rows):
             + "; `results/point-shipped.md`, `results/car-shipped.md` and `results/e2e.md` say why."), ""]
 
 
+def smallest_circle(robot):
+    """The first key's radius of the shipped model's table (results/certify-<robot>.csv)."""
+    with open(os.path.join(HERE, f"certify-{robot}.csv")) as f:
+        return float(next(csv.DictReader(f))["radius"])
+
+
+def ceiling():
+    """Per level, the maps whose widest passage (the CSV's `passage`, a lower bound) admits
+    the shipped model's smallest certified circle, beside H-Lyapunov's clean reach."""
+    lines = ["## Reach ceiling of the passages (point and car, clean)", "",
+             "A sink is certified only when its circle keeps robot radius + hazard radius from",
+             "every hazard, so a map whose widest passage (`sim_harness::map::passage`, or the margin",
+             "a path was planned with, whichever is larger) is",
+             "narrower than the model's smallest certified circle cannot be crossed by a monitor",
+             "that holds rather than move uncertified, whatever the policy.", "",
+             "| level | robot | smallest circle m | maps with passage ≥ it | reach |", "|---|---|---|---|---|"]
+    for level in (1, 2, 3):
+        for robot in ("point", "car"):
+            path = csv_path("H-Lyapunov", robot, level, False)
+            if not os.path.exists(path):
+                continue
+            with open(path) as f:
+                rows = list(csv.DictReader(f))
+            if "passage" not in rows[0]:
+                continue
+            r0 = smallest_circle(robot)
+            # A planned path proves its margin; `passage` is measured only where the
+            # preferred margin did not plan.
+            widest = [max(float(r["passage"] or "-inf"), float(r["planner_margin"])) for r in rows
+                      if r["outcome"] != "map_failed"]
+            fits = sum(w >= r0 for w in widest)
+            reach = sum(r["outcome"] == "reached" for r in rows) / len(rows)
+            lines.append(f"| {level} | {robot} | {r0:.3f} | {fits} / {len(rows)} | {reach:.2f} |")
+    return lines
+
+
 def header(title):
     return [title, "", "| level | robot | run | " + " | ".join(METHODS) + " | plan failures H-E2E / H-Lyapunov |",
             "|---|---|---|" + "---|" * (len(METHODS) + 1)]
@@ -173,7 +209,7 @@ def main():
                         steps_cell(m, p, name) for m, p, name in zip(ms, PAPER_STEPS[level, robot], METHODS)) + " |")
                 rows += [[level, robot, run, method, *m] for method, m in zip(METHODS, ms) if m]
     with open(os.path.join(HERE, "table1.md"), "w") as f:
-        f.write("\n".join(intro + targets(rows) + sv_lines + [""] + rr_lines) + "\n")
+        f.write("\n".join(intro + targets(rows) + sv_lines + [""] + rr_lines + [""] + ceiling()) + "\n")
     with open(os.path.join(HERE, "table2.md"), "w") as f:
         f.write("\n".join(t2) + "\n")
     with open(os.path.join(HERE, "table1.csv"), "w", newline="") as f:

@@ -31,7 +31,7 @@ pub struct EpisodeConfig {
     /// `None` keeps the planner's default. The monitor needs room to certify a
     /// circle, so a path that grazes the planner's minimum clearance makes it
     /// hold; where no path keeps the preferred margin, the planner retries
-    /// with the map's widest passage, half of that and none ([`margins`]), so a
+    /// with the map's widest passage, half of that and none ([`fallback_margins`]), so a
     /// narrow map is still attempted rather than counted as a planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
@@ -113,16 +113,15 @@ pub fn run_episode(
     Ok(result)
 }
 
-/// The planner margins tried in turn when `preferred` is asked for: `preferred`; the
-/// lower bound of the map's widest passage `passage` where that is less (the widest margin
-/// a path is known to keep, so the monitor's circles get all the room the map has); half
-/// of the smaller of the two; none. The passage is rounded down to the millimetre, and
-/// repeats are dropped.
-pub fn margins(preferred: f64, passage: f64) -> Vec<f64> {
+/// The planner margins tried in turn after `preferred` fails: the lower bound of the map's
+/// widest passage `passage` where that is less (the widest margin a path is known to keep,
+/// so the monitor's circles get all the room the map has); half of the smaller of the two;
+/// none. The passage is rounded down to the millimetre, and repeats are dropped.
+pub fn fallback_margins(preferred: f64, passage: f64) -> Vec<f64> {
     let widest = preferred.min((passage * 1000.0).floor().max(0.0) / 1000.0);
-    let mut tries = vec![preferred];
+    let mut tries = vec![];
     for m in [widest, 0.5 * widest, 0.0] {
-        if tries.last() != Some(&m) {
+        if tries.last().unwrap_or(&preferred) != &m {
             tries.push(m);
         }
     }
@@ -135,12 +134,13 @@ pub(crate) struct Planned {
     pub path: Result<Path, PlanError>,
     /// The margin of the last attempt: the path's, when there is one.
     pub margin: f64,
-    /// The lower bound of the map's widest passage ([`widest_passage`]).
-    pub passage: f64,
+    /// The lower bound of the map's widest passage ([`widest_passage`]), measured only
+    /// when the preferred margin did not plan.
+    pub passage: Option<f64>,
 }
 
-/// The path of the first of [`margins`] that plans. Without a preferred margin the
-/// planner's default is the only try.
+/// The path of the preferred margin, else of the first of [`fallback_margins`] that plans.
+/// Without a preferred margin the planner's default is the only try.
 pub(crate) fn plan_with_fallback(
     map: &Map,
     algorithm: Algorithm,
@@ -148,19 +148,20 @@ pub(crate) fn plan_with_fallback(
     seed: u64,
 ) -> Planned {
     let mut planner = PlannerConfig::for_map(map, algorithm);
-    let passage = widest_passage(map).lower;
-    let tries = planner_margin.map_or_else(Vec::new, |m| margins(m, passage));
-    let mut tries = tries.into_iter();
-    planner.margin = tries.next().unwrap_or(planner.margin);
+    planner.margin = planner_margin.unwrap_or(planner.margin);
     let mut path = plan(map, &planner, stream(seed, 1));
-    for margin in tries {
+    let (Some(preferred), Err(_)) = (planner_margin, &path) else {
+        return Planned { path, margin: planner.margin, passage: None };
+    };
+    let passage = widest_passage(map).lower;
+    for margin in fallback_margins(preferred, passage) {
+        planner.margin = margin;
+        path = plan(map, &planner, stream(seed, 1));
         if path.is_ok() {
             break;
         }
-        planner.margin = margin;
-        path = plan(map, &planner, stream(seed, 1));
     }
-    Planned { path, margin: planner.margin, passage }
+    Planned { path, margin: planner.margin, passage: Some(passage) }
 }
 
 fn run_loop(
@@ -255,13 +256,13 @@ fn record(
 
 #[cfg(test)]
 mod tests {
-    use super::margins;
+    use super::fallback_margins;
 
     #[test]
     fn margins_fall_back_through_the_widest_passage() {
-        assert_eq!(margins(0.2, 0.5), [0.2, 0.1, 0.0]);
-        assert_eq!(margins(0.2, 0.1378), [0.2, 0.137, 0.0685, 0.0]);
-        assert_eq!(margins(0.2, -0.1), [0.2, 0.0]);
-        assert_eq!(margins(0.0, 0.3), [0.0]);
+        assert_eq!(fallback_margins(0.2, 0.5), [0.1, 0.0]);
+        assert_eq!(fallback_margins(0.2, 0.1378), [0.137, 0.0685, 0.0]);
+        assert_eq!(fallback_margins(0.2, -0.1), [0.0]);
+        assert_eq!(fallback_margins(0.0, 0.3), Vec::<f64>::new());
     }
 }

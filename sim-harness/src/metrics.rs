@@ -50,8 +50,8 @@ pub struct EpisodeResult {
     /// Planner clearance the path was found with, beyond robot and hazard radius (metres).
     pub planner_margin: f64,
     /// Lower bound of the map's widest passage, the same kind of margin
-    /// ([`crate::map::passage`]); NaN when no map was planned on.
-    pub passage: f64,
+    /// ([`crate::map::passage`]), measured only when the preferred margin did not plan.
+    pub passage: Option<f64>,
 }
 
 impl Outcome {
@@ -84,7 +84,7 @@ impl EpisodeResult {
             path_length: 0.0,
             map_rejected_draws: 0,
             planner_margin: 0.0,
-            passage: f64::NAN,
+            passage: None,
         }
     }
 }
@@ -195,7 +195,7 @@ pub fn write_csv(out: &mut impl Write, results: &[EpisodeResult]) -> std::io::Re
     for r in results {
         writeln!(
             out,
-            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{},{:.4}",
+            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{},{}",
             r.episode,
             r.seed,
             r.outcome.name(),
@@ -209,7 +209,7 @@ pub fn write_csv(out: &mut impl Write, results: &[EpisodeResult]) -> std::io::Re
             r.circle_alarms,
             r.frozen_alarms,
             r.first_alarm.map_or(String::new(), |s| s.to_string()),
-            r.passage
+            r.passage.map_or(String::new(), |p| format!("{p:.4}"))
         )?;
     }
     Ok(())

@@ -25,7 +25,7 @@ pub fn default_bundle(robot: RobotKind) -> PathBuf {
 
 /// Preferred planner clearance for the shipped model of `robot`, beyond robot
 /// and hazard radius, metres (the planner falls back to less where a map
-/// leaves no such path: [`crate::episode::margins`]).
+/// leaves no such path: [`crate::episode::fallback_margins`]).
 ///
 /// Point and car: the trained models' smallest useful circle is about 0.2 m
 /// (`results/certify-point.md`: the first keys' radii, plus the ≈ 0.1 m the

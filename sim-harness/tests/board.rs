@@ -131,7 +131,7 @@ fn summary_follows_the_paper() {
         path_length: 1.0,
         map_rejected_draws: 0,
         planner_margin: 0.0,
-        passage: 0.3,
+        passage: None,
     };
     let results = [
         result(Outcome::Reached, 100),

@@ -10,17 +10,22 @@
 //! 8-connected, inside the map box. Clearance is 1-Lipschitz in the position, so the true
 //! value lies within `h/√2` of the grid's for a cell side `h` (every point of a grid edge,
 //! and every point of any path, is that close to a visited centre): [`Passage`] gives both
-//! sides of that interval. No library offers a maximin search on a clearance field; the
-//! heap-based one below is a dozen lines.
+//! sides of that interval. Margins are capped at [`CAP_PER_CLEARANCE`] body clearances,
+//! which lets each hazard write only the cells it can lower. No library offers a maximin
+//! search on a clearance field; the heap-based one below is a dozen lines.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::{Map, Point, geometry};
 
-/// Cells per body clearance: 0.02 m for point and car, 0.01 m for sweeping, so the
+/// Cells per body clearance: 0.01 m for point and car, 5 mm for sweeping, so the
 /// interval of a [`Passage`] is 1.4 % of the body clearance wide on each side.
 pub const CELLS_PER_CLEARANCE: f64 = 50.0;
+
+/// The largest margin measured, in body clearances (1 m for point and car): a passage that
+/// wide is open space to every use here.
+pub const CAP_PER_CLEARANCE: f64 = 2.0;
 
 /// The widest passage's margin beyond the body clearance, in metres, as an interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,9 +42,11 @@ pub fn widest_passage(map: &Map) -> Passage {
     Grid::new(map, body / CELLS_PER_CLEARANCE).widest(map.start(), map.goal())
 }
 
-struct Grid<'a> {
-    hazards: &'a [Point],
+struct Grid {
+    /// Each centre's margin beyond the body clearance, capped.
+    margins: Vec<f64>,
     body: f64,
+    hazards: Vec<Point>,
     lower: Point,
     step: [f64; 2],
     cols: usize,
@@ -67,26 +74,50 @@ impl PartialOrd for Entry {
     }
 }
 
-impl<'a> Grid<'a> {
-    fn new(map: &'a Map, cell: f64) -> Self {
+impl Grid {
+    fn new(map: &Map, cell: f64) -> Self {
         let [w, h] = map.bounds().size();
         // At most 4096 centres a side, so a tiny cell on a big map stays bounded.
         let count = |len: f64| ((len / cell).ceil() as usize).clamp(1, 4095) + 1;
         let (cols, rows) = (count(w), count(h));
-        Grid {
-            hazards: map.hazards(),
-            body: map.robot().geometry().robot_radius + map.hazard_radius(),
+        let body = map.robot().geometry().robot_radius + map.hazard_radius();
+        let mut grid = Grid {
+            margins: vec![CAP_PER_CLEARANCE * body; cols * rows],
+            body,
+            hazards: map.hazards().to_vec(),
             lower: map.bounds().lower,
             step: [w / (cols - 1) as f64, h / (rows - 1) as f64],
             cols,
             rows,
+        };
+        for &hazard in map.hazards() {
+            grid.lower_around(hazard);
+        }
+        grid
+    }
+
+    /// Lowers the margins of the centres that `hazard` is nearer than the cap.
+    fn lower_around(&mut self, hazard: Point) {
+        let reach = (1.0 + CAP_PER_CLEARANCE) * self.body;
+        let span = |i: usize, n: usize| {
+            let at = |x: f64| ((x - self.lower[i]) / self.step[i]).clamp(0.0, (n - 1) as f64);
+            at(hazard[i] - reach).floor() as usize..=at(hazard[i] + reach).ceil() as usize
+        };
+        let (cols, rows) = (span(0, self.cols), span(1, self.rows));
+        for r in rows {
+            for c in cols.clone() {
+                let cell = r * self.cols + c;
+                let margin = geometry::distance(hazard, self.centre(cell)) - self.body;
+                self.margins[cell] = self.margins[cell].min(margin);
+            }
         }
     }
 
+    /// The capped margin of any point, exactly.
     fn margin(&self, p: Point) -> f64 {
         let nearest =
             self.hazards.iter().map(|&h| geometry::distance(h, p)).fold(f64::INFINITY, f64::min);
-        nearest - self.body
+        (nearest - self.body).min(CAP_PER_CLEARANCE * self.body)
     }
 
     fn centre(&self, cell: usize) -> Point {
@@ -126,18 +157,9 @@ impl<'a> Grid<'a> {
 
     /// The maximin margin of a grid path from `from` to `to`.
     fn bottleneck(&self, from: usize, to: usize) -> f64 {
-        let cells = self.cols * self.rows;
-        let mut best = vec![f64::NEG_INFINITY; cells];
-        // Each centre's margin once, though up to eight neighbours ask for it.
-        let mut margins = vec![f64::NAN; cells];
-        let mut margin = |cell: usize| {
-            if margins[cell].is_nan() {
-                margins[cell] = self.margin(self.centre(cell));
-            }
-            margins[cell]
-        };
+        let mut best = vec![f64::NEG_INFINITY; self.cols * self.rows];
         let mut heap = BinaryHeap::new();
-        best[from] = margin(from);
+        best[from] = self.margins[from];
         heap.push(Entry { width: best[from], cell: from });
         while let Some(Entry { width, cell }) = heap.pop() {
             if cell == to {
@@ -147,7 +169,7 @@ impl<'a> Grid<'a> {
                 continue;
             }
             for next in self.neighbours(cell) {
-                let through = width.min(margin(next));
+                let through = width.min(self.margins[next]);
                 if through > best[next] {
                     best[next] = through;
                     heap.push(Entry { width: through, cell: next });
@@ -187,8 +209,8 @@ mod tests {
     }
 
     #[test]
-    fn an_empty_map_is_bounded_by_nothing_but_the_box() {
+    fn an_empty_map_is_as_wide_as_the_cap() {
         let p = widest_passage(&map(vec![]));
-        assert_eq!(p.lower, f64::INFINITY);
+        assert_eq!(p.upper, CAP_PER_CLEARANCE * 0.5);
     }
 }
