@@ -48,13 +48,14 @@ PAPER_STEPS = {
 # The paper's Table III: co-learn and post-learn satisfaction, per cent.
 PAPER_T3 = {"sweeping": (99.67, 99.42), "point": (98.97, 96.77), "car": (97.06, 94.54)}
 # The rows of results/table3.csv that are the paper's comparison: the robot's training config
-# (for point, the settling one that ships), also at three times the steps, co-learned, and V
-# post-learned on plain TD3. Each entry: label, robot, co-learn prefix, post-learn prefix.
+# (for point, the settling one that ships), also at three times the steps (the car: 600 k and
+# 1 M), co-learned, and V post-learned on plain TD3. Each entry: label, robot, co-learn prefix, post-learn prefix.
 T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
            ("sweeping, 60 k steps", "sweeping", "colearn 60k seed", "plain TD3 60k seed"),
            ("point", "point", "colearn settling seed", "plain TD3 settling seed"),
            ("point, 600 k steps", "point", "colearn settling 600k seed", "plain TD3 settling 600k seed"),
-           ("car", "car", "colearn seed", "plain TD3 seed")]
+           ("car, 600 k steps", "car", "colearn 600k seed", "plain TD3 600k seed"),
+           ("car, 1 M steps (600 k resumed)", "car", "colearn 1M seed", "plain TD3 1M seed")]
 
 
 def table3():
@@ -142,33 +143,39 @@ def smallest_circle(robot):
         return float(next(csv.DictReader(f))["radius"])
 
 
-def ceiling():
-    """Per level, the maps whose widest passage (the CSV's `passage`, a lower bound) admits
-    the shipped model's smallest certified circle, beside H-Lyapunov's clean reach."""
-    lines = ["## Reach ceiling of the passages (point and car, clean)", "",
-             "A sink is certified only when its circle keeps robot radius + hazard radius from",
-             "every hazard, so a map whose widest passage (`sim_harness::map::passage`, or the margin",
-             "a path was planned with, whichever is larger) is",
-             "narrower than the model's smallest certified circle cannot be crossed by a monitor",
-             "that holds rather than move uncertified, whatever the policy.", "",
-             "| level | robot | smallest circle m | maps with passage ≥ it | reach |", "|---|---|---|---|---|"]
+BINS = [(float("-inf"), 0.10), (0.10, 0.15), (0.15, 0.20), (0.20, float("inf"))]
+
+
+def passages():
+    """H-Lyapunov's clean reach on point and car, by the map's widest passage: the CSV's
+    `passage` (measured where the preferred margin did not plan) or the margin the path was
+    planned with, whichever is larger; both are lower bounds."""
+    lines = ["## Reach by the map's widest passage (point and car, clean)", "",
+             "The widest margin beyond robot + hazard radius that any start-goal path keeps",
+             "(`sim_harness::map::passage`, or the planned path's margin where that planned first).",
+             "A certified circle is at least the table's smallest radius and must clear every",
+             "hazard, so a passage narrower than that is crossed only from the rim of a circle",
+             "centred beyond it. Reached / maps per bin:", "",
+             "| level | robot | smallest circle m | < 0.10 m | 0.10-0.15 m | 0.15-0.20 m | ≥ 0.20 m | reach |",
+             "|---|---|---|---|---|---|---|---|"]
     for level in (1, 2, 3):
         for robot in ("point", "car"):
             path = csv_path("H-Lyapunov", robot, level, False)
             if not os.path.exists(path):
                 continue
             with open(path) as f:
-                rows = list(csv.DictReader(f))
+                rows = [r for r in csv.DictReader(f) if r["outcome"] != "map_failed"]
             if "passage" not in rows[0]:
                 continue
-            r0 = smallest_circle(robot)
-            # A planned path proves its margin; `passage` is measured only where the
-            # preferred margin did not plan.
-            widest = [max(float(r["passage"] or "-inf"), float(r["planner_margin"])) for r in rows
-                      if r["outcome"] != "map_failed"]
-            fits = sum(w >= r0 for w in widest)
-            reach = sum(r["outcome"] == "reached" for r in rows) / len(rows)
-            lines.append(f"| {level} | {robot} | {r0:.3f} | {fits} / {len(rows)} | {reach:.2f} |")
+            widest = [(max(float(r["passage"] or "-inf"), float(r["planner_margin"])),
+                       r["outcome"] == "reached") for r in rows]
+            cells = []
+            for lo, hi in BINS:
+                got = [ok for w, ok in widest if lo <= w < hi]
+                cells.append(f"{sum(got)} / {len(got)}")
+            reach = sum(ok for _, ok in widest) / len(rows)
+            lead = f"| {level} | {robot} | {smallest_circle(robot):.3f} | "
+            lines.append(lead + " | ".join(cells) + f" | {reach:.2f} |")
     return lines
 
 
@@ -209,7 +216,7 @@ def main():
                         steps_cell(m, p, name) for m, p, name in zip(ms, PAPER_STEPS[level, robot], METHODS)) + " |")
                 rows += [[level, robot, run, method, *m] for method, m in zip(METHODS, ms) if m]
     with open(os.path.join(HERE, "table1.md"), "w") as f:
-        f.write("\n".join(intro + targets(rows) + sv_lines + [""] + rr_lines + [""] + ceiling()) + "\n")
+        f.write("\n".join(intro + targets(rows) + sv_lines + [""] + rr_lines + [""] + passages()) + "\n")
     with open(os.path.join(HERE, "table2.md"), "w") as f:
         f.write("\n".join(t2) + "\n")
     with open(os.path.join(HERE, "table1.csv"), "w", newline="") as f:

@@ -1,10 +1,11 @@
 //! The widest passage of a map: the largest margin, beyond robot radius + hazard radius,
 //! that some path from the start to the goal keeps from every hazard centre.
 //!
-//! It bounds what any monitor that holds rather than move uncertified can do on the map:
-//! a sink is certified only when its circle clears every hazard by the body clearance, so
-//! where the widest passage is narrower than the model's smallest certified circle the
-//! robot cannot cross, whatever its policy (`sim-harness passages` reports it per map).
+//! It tells how hard a map is for the monitor: a sink is certified only when its circle, at
+//! least the table's smallest radius, clears every hazard by the body clearance, so a
+//! passage narrower than that radius is crossed only from the rim of a circle centred
+//! beyond it. The planner falls back to it where the preferred margin finds no path, and
+//! the per-episode CSV records it (`results/table1.md` gives the reach by passage).
 //!
 //! The search is a widest-path (maximin) Dijkstra over the cell centres of a grid,
 //! 8-connected, inside the map box. Clearance is 1-Lipschitz in the position, so the true
