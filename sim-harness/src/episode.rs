@@ -31,7 +31,8 @@ pub struct EpisodeConfig {
     /// `None` keeps the planner's default. The monitor needs room to certify a
     /// circle, so a path that grazes the planner's minimum clearance makes it
     /// hold; where no path keeps the preferred margin, the planner retries
-    /// with the map's widest passage, half of that and none ([`fallback_margins`]), so a
+    /// with the map's widest passage (where less), half of the smaller and none
+    /// ([`fallback_margins`]), so a
     /// narrow map is still attempted rather than counted as a planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
@@ -135,7 +136,7 @@ pub(crate) struct Planned {
     /// The margin of the last attempt: the path's, when there is one.
     pub margin: f64,
     /// The lower bound of the map's widest passage ([`widest_passage`]), measured only
-    /// when the preferred margin did not plan.
+    /// when a positive preferred margin did not plan.
     pub passage: Option<f64>,
 }
 
@@ -150,7 +151,7 @@ pub(crate) fn plan_with_fallback(
     let mut planner = PlannerConfig::for_map(map, algorithm);
     planner.margin = planner_margin.unwrap_or(planner.margin);
     let mut path = plan(map, &planner, stream(seed, 1));
-    let (Some(preferred), Err(_)) = (planner_margin, &path) else {
+    let (Some(preferred), Err(_)) = (planner_margin.filter(|&m| m > 0.0), &path) else {
         return Planned { path, margin: planner.margin, passage: None };
     };
     let passage = widest_passage(map).lower;

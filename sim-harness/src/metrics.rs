@@ -209,7 +209,8 @@ pub fn write_csv(out: &mut impl Write, results: &[EpisodeResult]) -> std::io::Re
             r.circle_alarms,
             r.frozen_alarms,
             r.first_alarm.map_or(String::new(), |s| s.to_string()),
-            r.passage.map_or(String::new(), |p| format!("{p:.4}"))
+            // Rounded down, so that the column stays a lower bound.
+            r.passage.map_or(String::new(), |p| format!("{:.4}", (p * 1e4).floor() / 1e4))
         )?;
     }
     Ok(())

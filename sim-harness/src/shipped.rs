@@ -31,12 +31,10 @@ pub fn default_bundle(robot: RobotKind) -> PathBuf {
 /// (`results/certify-point.md`: the first keys' radii, plus the ≈ 0.1 m the
 /// policy hovers around a held sink), so a path with less clearance makes the
 /// monitor hold there. Measured with `sim-harness eval --robot point --level 1
-/// --episodes 30 --seed 0 --planner-margin M` on the shipped point model:
-/// reach rate 0.00 at M = 0.15, 0.20 at 0.2, 0.17 at 0.25, 0.07 at 0.3 (at
-/// level 2: 0.00, 0.40, 0.10 for the first three), an earlier model with a
-/// fallback of M/2 and 0. With the widest passage as the first fallback, 0.25
-/// and 0.3 change the 100-episode reach by at most 0.03 at levels 1 and 2
-/// (`results/point-shipped.md`).
+/// --episodes 30 --seed 0 --planner-margin M` on an earlier point model and
+/// an earlier fallback (M/2, then 0): reach rate 0.00 at M = 0.15, 0.20 at
+/// 0.2, 0.17 at 0.25, 0.07 at 0.3 (at level 2: 0.00, 0.40, 0.10 for the
+/// first three).
 pub fn planner_margin(robot: RobotKind) -> f64 {
     match robot {
         RobotKind::Sweeping => crate::analytic::SWEEPING_PLANNER_MARGIN,

@@ -329,13 +329,14 @@ fn measure_success_and_time() {
 }
 
 /// No path keeps more than the widest passage's upper bound, and the bracket is two grid
-/// half-diagonals wide (2 × 0.014 m for the point robot).
+/// half-diagonals wide (2 × 0.007 m for the point robot). RRT* plans 2 cm below the lower
+/// bound on these maps.
 #[test]
 fn no_path_is_wider_than_the_widest_passage() {
     for seed in 0..8 {
         let map = reference_map(RobotKind::Point, Level::ONE, seed);
         let passage = widest_passage(&map);
-        assert!(passage.upper - passage.lower < 0.03, "seed {seed}: {passage:?}");
+        assert!(passage.upper - passage.lower < 0.015, "seed {seed}: {passage:?}");
         let mut config = PlannerConfig::for_map(&map, Algorithm::RrtStar);
         config.margin = passage.upper + 1e-3;
         assert!(plan(&map, &config, seed).is_err(), "seed {seed}: a path above {passage:?}");

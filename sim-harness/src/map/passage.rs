@@ -21,17 +21,21 @@ use std::collections::BinaryHeap;
 use super::{Map, Point, geometry};
 
 /// Cells per body clearance: 0.01 m for point and car, 5 mm for sweeping, so the
-/// interval of a [`Passage`] is 1.4 % of the body clearance wide on each side.
+/// interval of a [`Passage`] is 1.4 % of the body clearance wide on each side (on maps
+/// up to 4096 cells a side, 41 m for the point; a larger map gets wider cells).
 pub const CELLS_PER_CLEARANCE: f64 = 50.0;
 
 /// The largest margin measured, in body clearances (1 m for point and car): a passage that
 /// wide is open space to every use here.
 pub const CAP_PER_CLEARANCE: f64 = 2.0;
 
-/// The widest passage's margin beyond the body clearance, in metres, as an interval.
+/// The widest passage's margin beyond the body clearance, in metres, as an interval. Both
+/// bounds are of the margin capped at [`CAP_PER_CLEARANCE`] body clearances: a wider
+/// passage reads as the cap.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Passage {
-    /// A path keeping at least this margin exists (the grid's path, edges included).
+    /// A path keeping at least this margin exists (the grid's path, edges included, and
+    /// the segments from start and goal to their nearest centres).
     pub lower: f64,
     /// No path keeps more.
     pub upper: f64,
@@ -39,15 +43,14 @@ pub struct Passage {
 
 /// The widest passage of `map` at [`CELLS_PER_CLEARANCE`].
 pub fn widest_passage(map: &Map) -> Passage {
-    let body = map.robot().geometry().robot_radius + map.hazard_radius();
-    Grid::new(map, body / CELLS_PER_CLEARANCE).widest(map.start(), map.goal())
+    Grid::new(map).widest(map.start(), map.goal())
 }
 
-struct Grid {
+struct Grid<'a> {
     /// Each centre's margin beyond the body clearance, capped.
     margins: Vec<f64>,
     body: f64,
-    hazards: Vec<Point>,
+    hazards: &'a [Point],
     lower: Point,
     step: [f64; 2],
     cols: usize,
@@ -75,17 +78,22 @@ impl PartialOrd for Entry {
     }
 }
 
-impl Grid {
-    fn new(map: &Map, cell: f64) -> Self {
+impl<'a> Grid<'a> {
+    fn new(map: &'a Map) -> Self {
+        let body = map.robot().geometry().robot_radius + map.hazard_radius();
+        Self::with_cell(map, body / CELLS_PER_CLEARANCE)
+    }
+
+    fn with_cell(map: &'a Map, cell: f64) -> Self {
+        let body = map.robot().geometry().robot_radius + map.hazard_radius();
         let [w, h] = map.bounds().size();
         // At most 4096 centres a side, so a tiny cell on a big map stays bounded.
         let count = |len: f64| ((len / cell).ceil() as usize).clamp(1, 4095) + 1;
         let (cols, rows) = (count(w), count(h));
-        let body = map.robot().geometry().robot_radius + map.hazard_radius();
         let mut grid = Grid {
             margins: vec![CAP_PER_CLEARANCE * body; cols * rows],
             body,
-            hazards: map.hazards().to_vec(),
+            hazards: map.hazards(),
             lower: map.bounds().lower,
             step: [w / (cols - 1) as f64, h / (rows - 1) as f64],
             cols,
@@ -153,7 +161,7 @@ impl Grid {
         let ends = self.margin(start).min(self.margin(goal));
         let grid = self.bottleneck(self.cell_of(start), self.cell_of(goal));
         let slack = self.slack();
-        Passage { lower: grid.min(ends) - slack, upper: (grid + slack).min(ends) }
+        Passage { lower: grid - slack, upper: (grid + slack).min(ends) }
     }
 
     /// The maximin margin of a grid path from `from` to `to`.
@@ -177,6 +185,7 @@ impl Grid {
                 }
             }
         }
+        // Unreachable: the 8-connected grid is connected, so the search always pops `to`.
         f64::NEG_INFINITY
     }
 }
@@ -187,31 +196,65 @@ mod tests {
     use crate::map::Bounds;
     use crate::robot::RobotKind;
 
-    fn map(hazards: Vec<Point>) -> Map {
-        let bounds = Bounds::square(2.0);
-        Map::new(RobotKind::Point, None, bounds, [-1.8, 0.0], [1.8, 0.0], hazards).unwrap()
+    fn map(bounds: Bounds, hazards: Vec<Point>) -> Map {
+        let (start, goal) = ([bounds.lower[0] + 0.2, 0.0], [bounds.upper[0] - 0.2, 0.0]);
+        Map::new(RobotKind::Point, None, bounds, start, goal, hazards).unwrap()
+    }
+
+    fn square(hazards: Vec<Point>) -> Map {
+        map(Bounds::square(2.0), hazards)
+    }
+
+    /// A box whose cells are not square and whose hazards lie off the grid lines.
+    fn uneven() -> Map {
+        let bounds = Bounds { lower: [-2.013, -1.37], upper: [2.2, 1.411] };
+        let hazards = vec![[0.013, 0.707], [0.021, -0.733], [-1.2, 1.3], [1.1, -0.05]];
+        map(bounds, hazards)
     }
 
     #[test]
-    fn two_hazards_leave_the_gap_between_them() {
+    fn a_gap_is_bracketed_by_the_cell_half_diagonal() {
         // A wall of hazards 0.7 m apart, but 1.4 m across the straight line: that gap keeps
         // 0.7 − 0.5 = 0.2 m.
         let wall = [0.7, 1.4, 2.0].iter().flat_map(|&y| [[0.0, y], [0.0, -y]]).collect();
-        let p = widest_passage(&map(wall));
+        let m = square(wall);
+        let grid = Grid::new(&m);
+        let p = grid.widest([-1.8, 0.0], [1.8, 0.0]);
         assert!(p.lower <= 0.2 && 0.2 <= p.upper, "{p:?}");
-        assert!(p.upper - p.lower < 0.03, "{p:?}");
+        assert!(p.upper - p.lower <= 2.0 * grid.slack() + 1e-12, "{p:?}");
+    }
+
+    #[test]
+    fn every_centre_holds_its_exact_capped_margin() {
+        let m = uneven();
+        let grid = Grid::new(&m);
+        assert!((grid.step[0] - grid.step[1]).abs() > 1e-6, "cells should not be square");
+        for cell in 0..grid.margins.len() {
+            let exact = grid.margin(grid.centre(cell));
+            assert!((grid.margins[cell] - exact).abs() < 1e-12, "cell {cell}");
+        }
+    }
+
+    #[test]
+    fn a_finer_grid_overlaps_the_bracket_of_a_coarser_one() {
+        let m = uneven();
+        let coarse = Grid::new(&m).widest(m.start(), m.goal());
+        let fine = Grid::with_cell(&m, 0.5 / CELLS_PER_CLEARANCE / 4.0).widest(m.start(), m.goal());
+        // Both bracket the same true passage, so they overlap, and the finer is narrower.
+        assert!(fine.lower <= coarse.upper && coarse.lower <= fine.upper, "{coarse:?} {fine:?}");
+        assert!(fine.upper - fine.lower < 0.5 * (coarse.upper - coarse.lower), "{fine:?}");
     }
 
     #[test]
     fn a_wall_of_hazards_closes_the_map() {
         let wall = (-5..=5).map(|i| [0.0, 0.4 * f64::from(i)]).collect();
-        let p = widest_passage(&map(wall));
+        let p = widest_passage(&square(wall));
         assert!(p.upper < 0.0, "{p:?}");
     }
 
     #[test]
     fn an_empty_map_is_as_wide_as_the_cap() {
-        let p = widest_passage(&map(vec![]));
-        assert_eq!(p.upper, CAP_PER_CLEARANCE * 0.5);
+        let p = widest_passage(&square(vec![]));
+        assert!((p.upper - CAP_PER_CLEARANCE * 0.5).abs() < 1e-12, "{p:?}");
     }
 }
