@@ -26,6 +26,7 @@
 #![no_std]
 #![no_main]
 
+mod markers;
 #[path = "../../models/point.rs"]
 mod model;
 mod scenario;
@@ -40,6 +41,7 @@ use cortex_m::peripheral::{DWT, Peripherals};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
 use cortex_m_semihosting::hio;
+use markers::{wcet_end, wcet_start};
 use monitor_core::bundle::Provenance;
 use monitor_core::{StepInput, StepOutput};
 use scenario::{FwMonitor, Line, Probe};
@@ -50,24 +52,6 @@ const _: () =
 const _: () = assert!(
     sweeping::OBSERVATION.len() == monitor_core::qmlp::GOAL_DIMS + scenario::SWEEPING_INTRINSIC
 );
-
-/// Start of a measured window. Never inlined, so its address is a marker.
-#[unsafe(no_mangle)]
-#[inline(never)]
-pub extern "C" fn wcet_start() {
-    // SAFETY: a `nop`; the asm's default memory clobber keeps the measured
-    // code from moving across the call.
-    unsafe { core::arch::asm!("nop") };
-}
-
-/// End of a measured window; its body differs from [`wcet_start`] so that
-/// the two are never merged.
-#[unsafe(no_mangle)]
-#[inline(never)]
-pub extern "C" fn wcet_end() {
-    // SAFETY: as in `wcet_start`.
-    unsafe { core::arch::asm!("nop", "nop") };
-}
 
 /// One monitor step: the root of the no-panic call-graph check and of the
 /// static stack bound (`firmware/scripts/fwtool.py`).

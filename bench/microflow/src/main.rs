@@ -27,22 +27,9 @@ use microflow::model;
 #[model("v_int8.tflite")]
 struct V;
 
-/// As in firmware/src/main.rs.
-#[unsafe(no_mangle)]
-#[inline(never)]
-pub extern "C" fn wcet_start() {
-    // SAFETY: a `nop`; the asm's default memory clobber keeps the measured
-    // code from moving across the call.
-    unsafe { core::arch::asm!("nop") };
-}
-
-/// As in firmware/src/main.rs; a different body, so the two are never merged.
-#[unsafe(no_mangle)]
-#[inline(never)]
-pub extern "C" fn wcet_end() {
-    // SAFETY: as in `wcet_start`.
-    unsafe { core::arch::asm!("nop", "nop") };
-}
+#[path = "../../../firmware/src/markers.rs"]
+mod markers;
+use markers::{wcet_end, wcet_start};
 
 fn quantized(case: usize) -> Buffer2D<i8, 1, 14> {
     Buffer2D::from_row_slice(&cases::CASES[case].0)
