@@ -381,15 +381,15 @@ fn eval(a: EvalArgs) -> Result<()> {
     let seed = a.seed.unwrap_or(model.provenance.seed);
     let sink = GoalEnv::new(model.provenance.robot, env).sink_obs();
     check_dims(&model.policy, sink.len(), &a.model)?;
-    if let (true, Some(v)) = (a.breakdown, &model.v) {
-        let robot = model.provenance.robot;
-        let data = collect(&model.policy, robot, env, a.transitions.max(1), seed + QUALITY_SEED);
-        print!("{}", host_trainer::diagnose::format(&host_trainer::diagnose::breakdown(v, &data)));
+    // The breakdown and the int8 comparison read the same transitions, collected once.
+    let robot = model.provenance.robot;
+    let data = (a.breakdown || a.bundle.is_some())
+        .then(|| collect(&model.policy, robot, env, a.transitions.max(1), seed + QUALITY_SEED));
+    if let (true, Some(v), Some(data)) = (a.breakdown, &model.v, &data) {
+        print!("{}", host_trainer::diagnose::format(&host_trainer::diagnose::breakdown(v, data)));
     }
-    if let Some(path) = &a.bundle {
-        let robot = model.provenance.robot;
-        let data = collect(&model.policy, robot, env, a.transitions.max(1), seed + QUALITY_SEED);
-        compare_quantized(path, &data, model.v.as_ref(), &model.provenance.sink)?;
+    if let (Some(path), Some(data)) = (&a.bundle, &data) {
+        compare_quantized(path, data, model.v.as_ref(), &model.provenance.sink)?;
     }
     let art =
         measure(model.policy, model.v, model.provenance, env, seed, a.episodes, a.transitions);
