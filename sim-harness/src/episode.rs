@@ -257,7 +257,9 @@ fn record(
 
 #[cfg(test)]
 mod tests {
-    use super::fallback_margins;
+    use super::{Algorithm, Map, fallback_margins, plan_with_fallback};
+    use crate::map::Bounds;
+    use crate::robot::RobotKind;
 
     #[test]
     fn margins_fall_back_through_the_widest_passage() {
@@ -265,5 +267,25 @@ mod tests {
         assert_eq!(fallback_margins(0.2, 0.1378), [0.137, 0.0685, 0.0]);
         assert_eq!(fallback_margins(0.2, -0.1), [0.0]);
         assert_eq!(fallback_margins(0.0, 0.3), Vec::<f64>::new());
+    }
+
+    /// A wall across the map with one gap that keeps 0.25 m beyond robot + hazard radius.
+    fn gap_map() -> Map {
+        let wall = [0.75, 1.45, 2.0].iter().flat_map(|&y| [[0.0, y], [0.0, -y]]).collect();
+        Map::new(RobotKind::Point, None, Bounds::square(2.0), [-1.8, 0.0], [1.8, 0.0], wall)
+            .unwrap()
+    }
+
+    #[test]
+    fn the_passage_is_measured_only_when_the_preferred_margin_fails() {
+        let map = gap_map();
+        let open = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.2), 1);
+        assert!(open.path.is_ok() && open.margin == 0.2 && open.passage.is_none());
+
+        let narrow = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.3), 1);
+        let passage = narrow.passage.expect("measured after 0.3 failed");
+        assert!((0.24..=0.25).contains(&passage), "{passage}");
+        assert!(narrow.path.is_ok(), "a fallback plans");
+        assert!(fallback_margins(0.3, passage).contains(&narrow.margin), "{}", narrow.margin);
     }
 }
