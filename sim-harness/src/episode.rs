@@ -31,9 +31,9 @@ pub struct EpisodeConfig {
     /// `None` keeps the planner's default. The monitor needs room to certify a
     /// circle, so a path that grazes the planner's minimum clearance makes it
     /// hold; where no path keeps the preferred margin, the planner retries
-    /// with the map's widest passage (where less), half of the smaller and none
-    /// ([`fallback_margins`]), so a
-    /// narrow map is still attempted rather than counted as a planner failure.
+    /// with the map's widest passage (where less), half of the smaller and
+    /// none ([`fallback_margins`]), so a narrow map is still attempted rather
+    /// than counted as a planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
     pub hardware: Hardware,
