@@ -78,9 +78,15 @@ pub fn search_config(robot: RobotKind) -> SearchConfig {
 
 /// Planner clearance beyond robot and hazard radius that the exact sweeping
 /// model needs: its smallest certificate is about 1 cm (the V error bound, the
-/// first key and the robot's lag behind its sink), so a path that grazes the
-/// hazards by less leaves the monitor nothing to certify and it holds until
-/// the episode times out. Measured with `sim-harness eval --robot sweeping
-/// --level 1 --episodes 100 --seed 0 --planner-margin M`: reach rate 0.77 at
-/// 0.01 m (21 timeouts), 0.97 at 0.02 m, 0.95 at 0.03 m (more plan failures).
-pub const SWEEPING_PLANNER_MARGIN: f64 = 0.02;
+/// first key and the robot's lag behind its sink), and a circle holds the
+/// measured position, so a noisy reading widens it by the error. A path that
+/// grazes the hazards by less leaves the monitor nothing to certify, and it
+/// holds until the episode times out. Measured with `sim-harness eval --robot
+/// sweeping --level 1 --episodes 100 --seed 0 --planner-margin M`, clean and
+/// with `--position-noise 0.02 --v-rise-bounds 50 --no-circle-check`: reach
+/// 0.76 / 0.20 at 0.01 m, 0.98 / 0.35 at 0.02 m, 0.98 / 0.84 at 0.04 m, 0.98 /
+/// 0.91 at 0.05 m, 0.98 / 0.92 at 0.1 m (steps to reach 349, 288 and 274 clean
+/// at 0.02, 0.05 and 0.1 m). 0.05 m, 2.5 σ of that noise, is the least margin
+/// on the plateau; where a map has less, the planner falls back to its widest
+/// passage ([`crate::episode::fallback_margins`]).
+pub const SWEEPING_PLANNER_MARGIN: f64 = 0.05;

@@ -8,10 +8,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::board::{Board, BoardMonitor, Hardware};
-use crate::map::passage::widest_passage;
+use crate::map::passage::Grid;
 use crate::map::{Level, Map, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
-use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, plan};
+use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, corridor, plan};
 use crate::robot::{RobotKind, make_robot};
 use crate::trace::{EpisodeHeader, StepRecord, TraceLine};
 
@@ -31,9 +31,10 @@ pub struct EpisodeConfig {
     /// `None` keeps the planner's default. The monitor needs room to certify a
     /// circle, so a path that grazes the planner's minimum clearance makes it
     /// hold; where no path keeps the preferred margin, the planner retries
-    /// with the map's widest passage (where less), half of the smaller and
-    /// none ([`fallback_margins`]), so a narrow map is still attempted rather
-    /// than counted as a planner failure.
+    /// with the map's widest passage (where less), then none
+    /// ([`fallback_margins`]), each by RRT\* and then by the passage grid's
+    /// own path, so a narrow map is still attempted rather than counted as a
+    /// planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
     pub hardware: Hardware,
@@ -116,17 +117,11 @@ pub fn run_episode(
 
 /// The planner margins tried in turn after `preferred` fails: the lower bound of the map's
 /// widest passage `passage` where that is less (the widest margin a path is known to keep,
-/// so the monitor's circles get all the room the map has); half of the smaller of the two;
-/// none. The passage is rounded down to the millimetre, and repeats are dropped.
+/// so the monitor's circles get all the room the map has), then none. The passage is
+/// rounded down to the millimetre.
 pub fn fallback_margins(preferred: f64, passage: f64) -> Vec<f64> {
     let widest = preferred.min((passage * 1000.0).floor().max(0.0) / 1000.0);
-    let mut tries = vec![];
-    for m in [widest, 0.5 * widest, 0.0] {
-        if tries.last().unwrap_or(&preferred) != &m {
-            tries.push(m);
-        }
-    }
-    tries
+    if widest > 0.0 { vec![widest, 0.0] } else { vec![0.0] }
 }
 
 /// What the planner found for an episode.
@@ -135,13 +130,15 @@ pub(crate) struct Planned {
     pub path: Result<Path, PlanError>,
     /// The margin of the last attempt: the path's, when there is one.
     pub margin: f64,
-    /// The lower bound of the map's widest passage ([`widest_passage`]), measured only
-    /// when a positive preferred margin did not plan.
+    /// The lower bound of the map's widest passage ([`crate::map::passage`]), measured
+    /// only when a positive preferred margin did not plan.
     pub passage: Option<f64>,
 }
 
-/// The path of the preferred margin, else of the first of [`fallback_margins`] that plans.
-/// Without a preferred margin the planner's default is the only try.
+/// The path of the preferred margin, else of the first of [`fallback_margins`] that plans,
+/// by RRT\* or, where its budget runs out, by the passage grid ([`corridor`]), which finds
+/// a path whenever the margin is within the passage. Without a preferred margin the
+/// planner's default is the only try.
 pub(crate) fn plan_with_fallback(
     map: &Map,
     algorithm: Algorithm,
@@ -154,10 +151,15 @@ pub(crate) fn plan_with_fallback(
     let (Some(preferred), Err(_)) = (planner_margin.filter(|&m| m > 0.0), &path) else {
         return Planned { path, margin: planner.margin, passage: None };
     };
-    let passage = widest_passage(map).lower;
+    let grid = Grid::new(map);
+    let passage = grid.widest(map.start(), map.goal()).lower;
     for margin in fallback_margins(preferred, passage) {
         planner.margin = margin;
-        path = plan(map, &planner, stream(seed, 1));
+        // RRT* has just failed at the preferred margin, and a retry draws the same samples.
+        if margin < preferred {
+            path = plan(map, &planner, stream(seed, 1));
+        }
+        path = path.or_else(|_| corridor::plan(map, &grid, margin));
         if path.is_ok() {
             break;
         }
@@ -263,10 +265,9 @@ mod tests {
 
     #[test]
     fn margins_fall_back_through_the_widest_passage() {
-        assert_eq!(fallback_margins(0.2, 0.5), [0.1, 0.0]);
-        assert_eq!(fallback_margins(0.2, 0.1378), [0.137, 0.0685, 0.0]);
+        assert_eq!(fallback_margins(0.2, 0.5), [0.2, 0.0]);
+        assert_eq!(fallback_margins(0.2, 0.1378), [0.137, 0.0]);
         assert_eq!(fallback_margins(0.2, -0.1), [0.0]);
-        assert_eq!(fallback_margins(0.0, 0.3), Vec::<f64>::new());
     }
 
     /// A wall across the map with one gap that keeps 0.25 m beyond robot + hazard radius.

@@ -30,11 +30,11 @@ pub fn default_bundle(robot: RobotKind) -> PathBuf {
 /// Point and car: the trained models' smallest useful circle is about 0.2 m
 /// (`results/certify-point.md`: the first keys' radii, plus the ≈ 0.1 m the
 /// policy hovers around a held sink), so a path with less clearance makes the
-/// monitor hold there. Measured with `sim-harness eval --robot point --level 1
-/// --episodes 30 --seed 0 --planner-margin M` on an earlier point model and
-/// an earlier fallback (M/2, then 0): reach rate 0.00 at M = 0.15, 0.20 at
-/// 0.2, 0.17 at 0.25, 0.07 at 0.3 (at level 2: 0.00, 0.40, 0.10 for the
-/// first three).
+/// monitor hold there. Measured on the shipped point model with `sim-harness
+/// eval --robot point --level L --episodes 100 --seed 0 --planner-margin M`:
+/// reach 0.29 / 0.59 / 0.70 at M = 0.12 / 0.15 / 0.2 on level 1 (0.67 / 0.83 /
+/// 0.83 on level 2), and 0.70 (0.83) for every M from 0.2 to 0.6, the maps that
+/// lack the margin taking their widest passage instead.
 pub fn planner_margin(robot: RobotKind) -> f64 {
     match robot {
         RobotKind::Sweeping => crate::analytic::SWEEPING_PLANNER_MARGIN,

@@ -46,7 +46,8 @@ pub fn widest_passage(map: &Map) -> Passage {
     Grid::new(map).widest(map.start(), map.goal())
 }
 
-struct Grid<'a> {
+/// The margin of every centre of a grid over the map box.
+pub(crate) struct Grid<'a> {
     /// Each centre's margin beyond the body clearance, capped.
     margins: Vec<f64>,
     body: f64,
@@ -57,10 +58,12 @@ struct Grid<'a> {
     rows: usize,
 }
 
-/// A heap entry: the bottleneck of the best path found to `cell`.
+/// A heap entry; the largest `key` pops first: the bottleneck of the best path found to
+/// `cell` for the widest path, the negated estimate of the length through it for the
+/// shortest.
 #[derive(PartialEq)]
 struct Entry {
-    width: f64,
+    key: f64,
     cell: usize,
 }
 
@@ -68,7 +71,7 @@ impl Eq for Entry {}
 
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> Ordering {
-        self.width.total_cmp(&other.width).then(other.cell.cmp(&self.cell))
+        self.key.total_cmp(&other.key).then(other.cell.cmp(&self.cell))
     }
 }
 
@@ -79,7 +82,8 @@ impl PartialOrd for Entry {
 }
 
 impl<'a> Grid<'a> {
-    fn new(map: &'a Map) -> Self {
+    /// The grid of `map` at [`CELLS_PER_CLEARANCE`].
+    pub(crate) fn new(map: &'a Map) -> Self {
         let body = map.robot().geometry().robot_radius + map.hazard_radius();
         Self::with_cell(map, body / CELLS_PER_CLEARANCE)
     }
@@ -157,7 +161,8 @@ impl<'a> Grid<'a> {
         0.5 * self.step[0].hypot(self.step[1])
     }
 
-    fn widest(&self, start: Point, goal: Point) -> Passage {
+    /// The widest passage from `start` to `goal`.
+    pub(crate) fn widest(&self, start: Point, goal: Point) -> Passage {
         let ends = self.margin(start).min(self.margin(goal));
         let grid = self.bottleneck(self.cell_of(start), self.cell_of(goal));
         let slack = self.slack();
@@ -169,8 +174,8 @@ impl<'a> Grid<'a> {
         let mut best = vec![f64::NEG_INFINITY; self.cols * self.rows];
         let mut heap = BinaryHeap::new();
         best[from] = self.margins[from];
-        heap.push(Entry { width: best[from], cell: from });
-        while let Some(Entry { width, cell }) = heap.pop() {
+        heap.push(Entry { key: best[from], cell: from });
+        while let Some(Entry { key: width, cell }) = heap.pop() {
             if cell == to {
                 return width;
             }
@@ -181,12 +186,59 @@ impl<'a> Grid<'a> {
                 let through = width.min(self.margins[next]);
                 if through > best[next] {
                     best[next] = through;
-                    heap.push(Entry { width: through, cell: next });
+                    heap.push(Entry { key: through, cell: next });
                 }
             }
         }
         // Unreachable: the 8-connected grid is connected, so the search always pops `to`.
         f64::NEG_INFINITY
+    }
+
+    /// The shortest 8-connected path of centres from `start`'s to `goal`'s on which every
+    /// centre keeps `margin` plus the slack, so that every point of the polyline between
+    /// them keeps `margin` (the argument of [`Passage::lower`]); `None` if there is none.
+    /// A\* with the straight-line distance, which never overestimates.
+    pub(crate) fn corridor(&self, start: Point, goal: Point, margin: f64) -> Option<Vec<Point>> {
+        let open = |cell: usize| self.margins[cell] >= margin + self.slack();
+        let (from, to) = (self.cell_of(start), self.cell_of(goal));
+        let target = self.centre(to);
+        let estimate =
+            |cell: usize, cost: f64| -(cost + geometry::distance(self.centre(cell), target));
+        let mut cost = vec![f64::INFINITY; self.margins.len()];
+        let mut parent = vec![usize::MAX; self.margins.len()];
+        let mut closed = vec![false; self.margins.len()];
+        let mut heap = BinaryHeap::new();
+        if open(from) {
+            cost[from] = 0.0;
+            heap.push(Entry { key: estimate(from, 0.0), cell: from });
+        }
+        while let Some(Entry { cell, .. }) = heap.pop() {
+            if cell == to {
+                return Some(self.trace(&parent, start, to, goal));
+            }
+            if std::mem::replace(&mut closed[cell], true) {
+                continue;
+            }
+            for next in self.neighbours(cell).filter(|&n| open(n) && !closed[n]) {
+                let through = cost[cell] + geometry::distance(self.centre(cell), self.centre(next));
+                if through < cost[next] {
+                    (cost[next], parent[next]) = (through, cell);
+                    heap.push(Entry { key: estimate(next, through), cell: next });
+                }
+            }
+        }
+        None
+    }
+
+    /// `start`, the centres from the search's first to `to` by `parent`, and `goal`.
+    fn trace(&self, parent: &[usize], start: Point, to: usize, goal: Point) -> Vec<Point> {
+        let (mut cells, mut cell) = (vec![to], to);
+        while parent[cell] != usize::MAX {
+            cell = parent[cell];
+            cells.push(cell);
+        }
+        let centres = cells.iter().rev().map(|&c| self.centre(c));
+        std::iter::once(start).chain(centres).chain(std::iter::once(goal)).collect()
     }
 }
 

@@ -42,4 +42,11 @@ pub enum PlanError {
         /// What it must be.
         requirement: &'static str,
     },
+    /// No path of the passage grid keeps the margin ([`crate::map::passage`]): the map's
+    /// widest passage is narrower, or an endpoint is within the clearance.
+    #[error("no grid path keeps {margin} m beyond robot and hazard radius")]
+    NoCorridor {
+        /// The margin asked for, metres.
+        margin: f64,
+    },
 }
