@@ -134,7 +134,7 @@ def targets(rows):
     return ["**H-Lyapunov targets.** Safety violation 0.00 on every cell run: "
             + ("met." if not unsafe else "missed on " + ", ".join(unsafe) + "."),
             "Reach rate at least 0.95: " + ("met." if not short else "missed on " + ", ".join(short)
-            + "; `results/point-shipped.md`, `results/car-shipped.md` and `results/e2e.md` say why."), ""]
+            + "; `results/sweeping-analytic.md`, `results/point-shipped.md`, `results/car-shipped.md` and `results/e2e.md` say why."), ""]
 
 
 def smallest_circle(robot):

@@ -259,8 +259,9 @@ fn record(
 
 #[cfg(test)]
 mod tests {
-    use super::{Algorithm, Map, fallback_margins, plan_with_fallback};
-    use crate::map::Bounds;
+    use super::{Algorithm, Map, fallback_margins, plan_with_fallback, stream};
+    use crate::map::{Bounds, Level};
+    use crate::planner::{PlannerConfig, plan};
     use crate::robot::RobotKind;
 
     #[test]
@@ -288,5 +289,18 @@ mod tests {
         assert!((0.24..=0.25).contains(&passage), "{passage}");
         assert!(narrow.path.is_ok(), "a fallback plans");
         assert!(fallback_margins(0.3, passage).contains(&narrow.margin), "{}", narrow.margin);
+    }
+
+    #[test]
+    fn the_grid_plans_the_passage_where_rrt_star_runs_out_of_budget() {
+        // Sweeping, level 1, seed 10: its widest passage keeps 22 mm, which RRT* misses.
+        let map = Map::generate(RobotKind::Sweeping, Level::ONE, 10).unwrap().map;
+        let planned = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.05), 10);
+        let passage = planned.passage.expect("0.05 m does not plan");
+        assert!((0.02..0.03).contains(&passage), "{passage}");
+        let mut rrt_star = PlannerConfig::for_map(&map, Algorithm::RrtStar);
+        rrt_star.margin = planned.margin;
+        assert!(plan(&map, &rrt_star, stream(10, 1)).is_err(), "RRT* alone plans it");
+        assert!(planned.path.is_ok() && planned.margin == fallback_margins(0.05, passage)[0]);
     }
 }
