@@ -2,38 +2,38 @@
 // (input, float V of v.json rounded to f32, the TFLite interpreter's V)
 pub const CASES: [([i8; 14], f32, f32); 6] = [
     (
-        [-56, -11, 123, 33, 127, -1, -1, -48, -14, -82, -1, 111, 87, -1],
-        f32::from_bits(0x41234a21),
-        f32::from_bits(0x41228689),
+        [-54, -11, 123, 33, 127, -1, -1, -49, -14, -82, -1, 112, 74, -1],
+        f32::from_bits(0x4132ce4a),
+        f32::from_bits(0x413074b7),
     ),
     (
-        [82, 117, -111, -94, 127, -1, -1, 17, 61, -72, -1, -1, 81, -1],
-        f32::from_bits(0x41c8388e),
-        f32::from_bits(0x41c963ed),
+        [83, 118, -110, -94, 127, -1, -1, 17, 61, -72, -1, 0, 68, -1],
+        f32::from_bits(0x41eb84a4),
+        f32::from_bits(0x41eae08b),
     ),
     (
-        [-83, 50, 7, -84, 127, -1, -1, 3, -125, 101, -1, -37, -81, -1],
-        f32::from_bits(0x41a9c4b9),
-        f32::from_bits(0x41a99784),
+        [-81, 51, 7, -85, 127, -1, -1, 3, -125, 101, -1, -37, -94, -1],
+        f32::from_bits(0x4198ddfb),
+        f32::from_bits(0x41989c4b),
     ),
     (
-        [4, -23, 82, -73, 127, -1, -1, 49, -38, -111, -1, -100, -1, -1],
-        f32::from_bits(0x408e8e62),
-        f32::from_bits(0x408d5399),
+        [5, -23, 83, -73, 127, -1, -1, 49, -38, -111, -1, -100, -14, -1],
+        f32::from_bits(0x4092fbfe),
+        f32::from_bits(0x408f1286),
     ),
     (
-        [-90, -7, -36, -81, 127, -1, -1, 43, 32, 99, -1, -76, 97, -1],
-        f32::from_bits(0x418601b1),
-        f32::from_bits(0x4186429e),
+        [-87, -6, -35, -81, 127, -1, -1, 43, 32, 99, -1, -75, 84, -1],
+        f32::from_bits(0x418ea6d6),
+        f32::from_bits(0x418de14e),
     ),
     (
-        [-108, 32, -100, -90, 127, -1, -1, -88, -69, 1, -1, -89, -12, -1],
-        f32::from_bits(0x41c08e30),
-        f32::from_bits(0x41bff7f4),
+        [-106, 33, -99, -90, 127, -1, -1, -88, -69, 1, -1, -89, -25, -1],
+        f32::from_bits(0x41b9c99f),
+        f32::from_bits(0x41b8cd43),
     ),
 ];
 // Largest |TFLite int8 V - float V| over the sampled box states.
-pub const MAX_ERROR: f32 = 6.7918e-01;
+pub const MAX_ERROR: f32 = 4.3341e-01;
 // The model's input quantization: x = (q - zero) * scale.
-pub const INPUT_SCALE: f32 = f32::from_bits(0x3c007cf6);
+pub const INPUT_SCALE: f32 = f32::from_bits(0x3c007cf7);
 pub const INPUT_ZERO: i8 = -1;
