@@ -11,7 +11,7 @@ use crate::board::{Board, BoardMonitor, Hardware};
 use crate::map::passage::Grid;
 use crate::map::{Level, Map, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
-use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, corridor, plan};
+use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, passage_path, plan};
 use crate::robot::{RobotKind, make_robot};
 use crate::trace::{EpisodeHeader, StepRecord, TraceLine};
 
@@ -30,11 +30,11 @@ pub struct EpisodeConfig {
     /// Preferred planner clearance beyond robot and hazard radius, metres;
     /// `None` keeps the planner's default. The monitor needs room to certify a
     /// circle, so a path that grazes the planner's minimum clearance makes it
-    /// hold; where no path keeps the preferred margin, the planner retries
-    /// with the map's widest passage (where less), then none
-    /// ([`fallback_margins`]), each by RRT\* and then by the passage grid's
-    /// own path, so a narrow map is still attempted rather than counted as a
-    /// planner failure.
+    /// hold; where no path keeps a positive preferred margin, the planner
+    /// retries with the map's widest passage (where less), then none
+    /// ([`fallback_margins`]), each by the sampling planner and then by the
+    /// passage grid's own path, so a narrow map is still attempted rather than
+    /// counted as a planner failure.
     pub planner_margin: Option<f64>,
     /// The board's sensor and actuator imperfections.
     pub hardware: Hardware,
@@ -115,9 +115,10 @@ pub fn run_episode(
     Ok(result)
 }
 
-/// The planner margins tried in turn after `preferred` fails: the lower bound of the map's
-/// widest passage `passage` where that is less (the widest margin a path is known to keep,
-/// so the monitor's circles get all the room the map has), then none. The passage is
+/// The planner margins tried in turn after the sampling planner fails at `preferred`: the
+/// lower bound of the map's widest passage `passage` where that is less (the widest margin
+/// a path is known to keep, so the monitor's circles get all the room the map has), else
+/// `preferred` itself again, for the passage grid's path; then none. The passage is
 /// rounded down to the millimetre.
 pub fn fallback_margins(preferred: f64, passage: f64) -> Vec<f64> {
     let widest = preferred.min((passage * 1000.0).floor().max(0.0) / 1000.0);
@@ -136,9 +137,9 @@ pub(crate) struct Planned {
 }
 
 /// The path of the preferred margin, else of the first of [`fallback_margins`] that plans,
-/// by RRT\* or, where its budget runs out, by the passage grid ([`corridor`]), which finds
-/// a path whenever the margin is within the passage. Without a preferred margin the
-/// planner's default is the only try.
+/// by the sampling planner or, where its budget runs out, by the passage grid
+/// ([`passage_path`]), which finds a path whenever the margin is within the passage.
+/// Without a positive preferred margin the planner's default is the only try.
 pub(crate) fn plan_with_fallback(
     map: &Map,
     algorithm: Algorithm,
@@ -155,11 +156,16 @@ pub(crate) fn plan_with_fallback(
     let passage = grid.widest(map.start(), map.goal()).lower;
     for margin in fallback_margins(preferred, passage) {
         planner.margin = margin;
-        // RRT* has just failed at the preferred margin, and a retry draws the same samples.
+        // The sampling planner has just failed at the preferred margin, and a retry draws
+        // the same samples.
         if margin < preferred {
             path = plan(map, &planner, stream(seed, 1));
         }
-        path = path.or_else(|_| corridor::plan(map, &grid, margin));
+        // Past the passage's lower bound the grid has no path, and would search all of
+        // its open cells to learn it.
+        if margin <= passage {
+            path = path.or_else(|_| passage_path::plan(map, &grid, margin));
+        }
         if path.is_ok() {
             break;
         }
@@ -261,7 +267,7 @@ fn record(
 mod tests {
     use super::{Algorithm, Map, fallback_margins, plan_with_fallback, stream};
     use crate::map::{Bounds, Level};
-    use crate::planner::{PlannerConfig, plan};
+    use crate::planner::{FreeSpace, PlannerConfig, plan};
     use crate::robot::RobotKind;
 
     #[test]
@@ -301,6 +307,16 @@ mod tests {
         let mut rrt_star = PlannerConfig::for_map(&map, Algorithm::RrtStar);
         rrt_star.margin = planned.margin;
         assert!(plan(&map, &rrt_star, stream(10, 1)).is_err(), "RRT* alone plans it");
-        assert!(planned.path.is_ok() && planned.margin == fallback_margins(0.05, passage)[0]);
+        assert_eq!(planned.margin, fallback_margins(0.05, passage)[0]);
+        let free = FreeSpace::new(&map, planned.margin);
+        let path = planned.path.unwrap();
+        assert!(path.segments().all(|(a, b)| free.segment_is_free(a, b)));
+
+        // Seed 16: the passage keeps more than 0.05 m, which RRT* still misses; the grid
+        // plans at the preferred margin itself.
+        let map = Map::generate(RobotKind::Sweeping, Level::ONE, 16).unwrap().map;
+        let planned = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.05), 16);
+        assert!(planned.passage.is_some_and(|p| p > 0.05), "{:?}", planned.passage);
+        assert!(planned.path.is_ok() && planned.margin == 0.05);
     }
 }

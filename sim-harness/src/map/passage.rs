@@ -197,24 +197,32 @@ impl<'a> Grid<'a> {
     /// The shortest 8-connected path of centres from `start`'s to `goal`'s on which every
     /// centre keeps `margin` plus the slack, so that every point of the polyline between
     /// them keeps `margin` (the argument of [`Passage::lower`]); `None` if there is none.
-    /// A\* with the straight-line distance, which never overestimates.
-    pub(crate) fn corridor(&self, start: Point, goal: Point, margin: f64) -> Option<Vec<Point>> {
-        let open = |cell: usize| self.margins[cell] >= margin + self.slack();
+    /// A margin within a nanometre of the bound counts as kept, so that the passage's lower
+    /// bound, rounded, still finds its own path. A\* with the straight-line distance, which
+    /// never overestimates.
+    pub(crate) fn path_keeping(
+        &self,
+        start: Point,
+        goal: Point,
+        margin: f64,
+    ) -> Option<Vec<Point>> {
+        let need = margin + self.slack() - 1e-9;
+        let open = |cell: usize| self.margins[cell] >= need;
         let (from, to) = (self.cell_of(start), self.cell_of(goal));
         let target = self.centre(to);
-        let estimate =
+        let priority =
             |cell: usize, cost: f64| -(cost + geometry::distance(self.centre(cell), target));
         let mut cost = vec![f64::INFINITY; self.margins.len()];
-        let mut parent = vec![usize::MAX; self.margins.len()];
+        let mut parent = vec![u32::MAX; self.margins.len()];
         let mut closed = vec![false; self.margins.len()];
         let mut heap = BinaryHeap::new();
         if open(from) {
             cost[from] = 0.0;
-            heap.push(Entry { key: estimate(from, 0.0), cell: from });
+            heap.push(Entry { key: priority(from, 0.0), cell: from });
         }
         while let Some(Entry { cell, .. }) = heap.pop() {
             if cell == to {
-                return Some(self.trace(&parent, start, to, goal));
+                return Some(self.polyline(&parent, start, to, goal));
             }
             if std::mem::replace(&mut closed[cell], true) {
                 continue;
@@ -222,8 +230,9 @@ impl<'a> Grid<'a> {
             for next in self.neighbours(cell).filter(|&n| open(n) && !closed[n]) {
                 let through = cost[cell] + geometry::distance(self.centre(cell), self.centre(next));
                 if through < cost[next] {
-                    (cost[next], parent[next]) = (through, cell);
-                    heap.push(Entry { key: estimate(next, through), cell: next });
+                    // At most 4096² centres, so every index fits in u32.
+                    (cost[next], parent[next]) = (through, cell as u32);
+                    heap.push(Entry { key: priority(next, through), cell: next });
                 }
             }
         }
@@ -231,10 +240,10 @@ impl<'a> Grid<'a> {
     }
 
     /// `start`, the centres from the search's first to `to` by `parent`, and `goal`.
-    fn trace(&self, parent: &[usize], start: Point, to: usize, goal: Point) -> Vec<Point> {
+    fn polyline(&self, parent: &[u32], start: Point, to: usize, goal: Point) -> Vec<Point> {
         let (mut cells, mut cell) = (vec![to], to);
-        while parent[cell] != usize::MAX {
-            cell = parent[cell];
+        while parent[cell] != u32::MAX {
+            cell = parent[cell] as usize;
             cells.push(cell);
         }
         let centres = cells.iter().rev().map(|&c| self.centre(c));

@@ -43,9 +43,10 @@ pub enum PlanError {
         requirement: &'static str,
     },
     /// No path of the passage grid keeps the margin ([`crate::map::passage`]): the map's
-    /// widest passage is narrower, or an endpoint is within the clearance.
-    #[error("no grid path keeps {margin} m beyond robot and hazard radius")]
-    NoCorridor {
+    /// widest passage is narrower, an endpoint is within the clearance, or the margin is
+    /// above the grid's cap.
+    #[error("no path of the passage grid keeps {margin} m beyond robot and hazard radius")]
+    NoPassagePath {
         /// The margin asked for, metres.
         margin: f64,
     },

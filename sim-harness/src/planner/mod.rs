@@ -1,4 +1,5 @@
-//! Sampling-based path planners: RRT and RRT* in the plane.
+//! Path planners in the plane: RRT and RRT*, and the passage grid's path for the narrow
+//! maps whose passage they miss ([`passage_path`]).
 //!
 //! The planner turns a [`Map`] into a [`Path`] of waypoints for the monitor to follow.
 //! It is seeded and bounded: the same map, config and seed give the same path, and a
@@ -18,10 +19,10 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub(crate) mod corridor;
 mod error;
 mod free_space;
 mod grid;
+pub(crate) mod passage_path;
 mod path;
 mod rrt;
 mod rrt_star;
