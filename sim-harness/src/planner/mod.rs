@@ -1,5 +1,5 @@
 //! Path planners in the plane: RRT and RRT*, and the passage grid's path for the narrow
-//! maps whose passage they miss ([`passage_path`]).
+//! maps whose passage they miss (`passage_path`).
 //!
 //! The planner turns a [`Map`] into a [`Path`] of waypoints for the monitor to follow.
 //! It is seeded and bounded: the same map, config and seed give the same path, and a
