@@ -5,6 +5,7 @@ use std::path::Path;
 
 use crate::export::Certified;
 use crate::export::error::CertifyError;
+use crate::quantize::eval::{LEVELS, QuantError, level_floor};
 
 /// The CSV of the table: one row per key, with its check.
 pub fn table_csv(c: &Certified) -> String {
@@ -66,6 +67,7 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
         "\nStored V error bound b = {:.5} (measured worst × factor); monitor-core's analytic activation-rounding bound: {:.5}.\n",
         t.bound, c.rounding_bound
     );
+    level_table(&mut md, &c.box_error.merge(c.face_error).merge(c.calib_error));
     let _ = writeln!(md, "## Table\n");
     let _ = writeln!(
         md,
@@ -127,4 +129,21 @@ pub fn write_report(
     };
     write("md", summary_markdown(c, robot, command))?;
     write("csv", table_csv(c))
+}
+
+/// The V error per level of `V_f`, over every state measured: where in V's range the
+/// one bound `b` is needed.
+fn level_table(md: &mut String, e: &QuantError) {
+    let _ = writeln!(md, "By level of V_f, all three draws:\n");
+    let _ = writeln!(md, "| V_f | states | max abs V_q - V_f |\n|---|---|---|");
+    for (i, &(max, states)) in e.by_level.iter().enumerate().filter(|(_, l)| l.1 > 0) {
+        let range = match (level_floor(i), level_floor(i + 1).filter(|_| i + 1 < LEVELS)) {
+            (None, Some(hi)) => format!("< {hi}"),
+            (Some(lo), Some(hi)) => format!("{lo} – {hi}"),
+            (Some(lo), None) => format!("≥ {lo}"),
+            (None, None) => "all".to_owned(),
+        };
+        let _ = writeln!(md, "| {range} | {states} | {max:.5} |");
+    }
+    let _ = writeln!(md);
 }

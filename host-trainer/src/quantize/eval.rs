@@ -127,6 +127,24 @@ pub struct QuantError {
     pub action_max: f32,
     /// Mean of the per-state worst action component error.
     pub action_mean: f32,
+    /// `max |V_q − V_f|` and the state count per level of `V_f` ([`level_of`]): how the
+    /// error the one bound `b` covers is spread over V's range.
+    pub by_level: [(f32, usize); LEVELS],
+}
+
+/// Levels of [`QuantError::by_level`]: `V_f` below 0.5, then octaves from 0.5 up, the
+/// last open above.
+pub const LEVELS: usize = 8;
+
+/// The level of a value of `V_f`: 0 below 0.5, then `i` for `[2^(i−2), 2^(i−1))`, the
+/// last from 32 up.
+pub fn level_of(v: f32) -> usize {
+    (0..LEVELS - 1).find(|&i| v < 0.5 * (1u32 << i) as f32).unwrap_or(LEVELS - 1)
+}
+
+/// The lower edge of level `i` of [`level_of`] (none for level 0).
+pub fn level_floor(i: usize) -> Option<f32> {
+    (i > 0).then(|| 0.25 * (1u32 << i) as f32)
 }
 
 impl QuantError {
@@ -140,6 +158,10 @@ impl QuantError {
             v_mean: mean(self.v_mean, other.v_mean),
             action_max: self.action_max.max(other.action_max),
             action_mean: mean(self.action_mean, other.action_mean),
+            by_level: std::array::from_fn(|i| {
+                let (a, b) = (self.by_level[i], other.by_level[i]);
+                (a.0.max(b.0), a.1 + b.1)
+            }),
         }
     }
 }
@@ -170,6 +192,8 @@ pub fn measure(
             .map(|(a, b)| (a - b.clamp(-1.0, 1.0)).abs())
             .fold(0.0, f32::max);
         err.v_max = err.v_max.max(dv);
+        let level = &mut err.by_level[level_of(vf)];
+        *level = (level.0.max(dv), level.1 + 1);
         err.action_max = err.action_max.max(da);
         v_sum += f64::from(dv);
         a_sum += f64::from(da);
@@ -178,4 +202,19 @@ pub fn measure(
     err.v_mean = (v_sum / n) as f32;
     err.action_mean = (a_sum / n) as f32;
     Ok(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_are_octaves_from_a_half() {
+        let values = [0.0, 0.49, 0.5, 0.99, 1.0, 31.9, 32.0, 1e9, f32::NAN];
+        assert_eq!(values.map(level_of), [0, 0, 1, 1, 2, 6, 7, 7, 7]);
+        for i in 1..LEVELS {
+            assert_eq!(level_floor(i).map(level_of), Some(i));
+        }
+        assert_eq!(level_floor(0), None);
+    }
 }
