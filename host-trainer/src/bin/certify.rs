@@ -61,6 +61,10 @@ struct Args {
     /// fraction of that range [default: the robot's, 0.25].
     #[arg(long)]
     box_margin: Option<f32>,
+    /// Multiplier on the worst measured `|V_q − V_f|` that makes the stored bound b; the
+    /// independent check refuses a bundle whose b it finds exceeded.
+    #[arg(long, default_value_t = ExportConfig::default().bound_factor)]
+    bound_factor: f32,
 }
 
 /// States of the visited range, as the calibration set.
@@ -76,6 +80,10 @@ fn main() -> Result<()> {
         seed: args.seed,
         ..ExportConfig::default()
     };
+    if !(args.bound_factor.is_finite() && args.bound_factor > 0.0) {
+        bail!("--bound-factor {}: must be finite and positive", args.bound_factor);
+    }
+    config.bound_factor = args.bound_factor;
     config.quantize.headroom = args.headroom;
     config.table.keys = args.keys;
     config.table.starts = args.starts;

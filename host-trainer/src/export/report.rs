@@ -9,7 +9,9 @@ use crate::quantize::eval::{LEVELS, QuantError, level_floor};
 
 /// The CSV of the table: one row per key, with its check.
 pub fn table_csv(c: &Certified) -> String {
-    let mut out = String::from("key,c,raw_radius,radius,draws,accepted,violations,worst_ratio\n");
+    let mut out = String::from(
+        "key,c,raw_radius,radius,draws,accepted,violations,worst_ratio,v_q_evaluated,bound_misses\n",
+    );
     for (k, check) in c.checks.iter().enumerate() {
         let t = &c.table;
         let _ = writeln!(
