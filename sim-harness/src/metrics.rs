@@ -50,7 +50,8 @@ pub struct EpisodeResult {
     /// Planner clearance the path was found with, beyond robot and hazard radius (metres).
     pub planner_margin: f64,
     /// Lower bound of the map's widest passage, the same kind of margin
-    /// ([`crate::map::passage`]), measured only when the preferred margin did not plan.
+    /// ([`crate::map::passage`]), measured only when the sampling planner found no path at
+    /// the preferred margin.
     pub passage: Option<f64>,
 }
 
