@@ -12,7 +12,7 @@
 //!   (ideal sensors) on the seeded level-1 map [`TRACK_SEED`] with its eight
 //!   hazards, along the first [`TRACK_WAYPOINTS`] waypoints of the RRT* path
 //!   planned with the shipped planner margin, until a few steps after their
-//!   end (209 steps). Each step holds the frame the board's monitor read;
+//!   end (187 steps). Each step holds the frame the board's monitor read;
 //!   replayed through the firmware's monitor, the frames must give the
 //!   board's decisions, so the recording is the run.
 //! - `faults` (NaN and infinite inputs, a negative NaN with a payload,
@@ -347,12 +347,12 @@ fn alarms_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
 
 /// Where the robot starts in the `worst` scene, behind the path's start.
 const WORST_START: [f32; 2] = [-0.02, 0.0];
-/// The one near hazard of the `worst` scene's first step, 0.635 m from the
-/// path's start at 155° to it: its clearance breaks the larger circles of every
+/// The one near hazard of the `worst` scene's first step, 0.61 m from the
+/// path's start at 187° to it: its clearance breaks the larger circles of every
 /// further candidate while their reach keeps it, and the nearest candidate's
 /// smallest circle keeps it too ([`search_worst_hazard`] found it; the
 /// assertions of [`worst_scene`] hold the scene to it).
-const WORST_HAZARD: [f32; 2] = [-0.57550544, 0.26836264];
+const WORST_HAZARD: [f32; 2] = [-0.60545313, -0.074340224];
 
 /// The point worst case, step after step: K = 49 candidates all V-evaluated
 /// (none reaches the table's largest radius), 128 hazards measured for each,

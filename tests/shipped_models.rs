@@ -234,7 +234,7 @@ fn static_models_decide_as_their_bundles() {
         assert!(faults > 0, "{}: no fault exercised", shipped.name);
         // The replay is seeded, so these counts are fixed: they only prove that
         // the comparison reached the certified path (the point model certifies
-        // rarely on random sensor readings: 772 steps).
+        // rarely on random sensor readings: 885 steps).
         assert!(tracked > 100, "{}: only {tracked} tracking steps in 64 episodes", shipped.name);
     }
 }
