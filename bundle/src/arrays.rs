@@ -2,8 +2,8 @@
 
 use monitor_core::requant::fixed_point_multiplier;
 use monitor_core::{
-    Geometry, LayerOutput, LeSlice, Model, ModelError, ObservationScaling, QLayer, QMlp,
-    RadiusTable,
+    Geometry, LayerOutput, LeSlice, LyapunovForm, Model, ModelError, ObservationScaling, QLayer,
+    QMlp, RadiusTable,
 };
 
 /// A requantization multiplier that the fixed-point format cannot hold.
@@ -149,6 +149,8 @@ pub struct ModelArrays {
     pub geometry: Geometry,
     /// The bound on the quantization error of V.
     pub v_error_bound: f32,
+    /// How V is formed from its network's output.
+    pub lyapunov_form: LyapunovForm,
 }
 
 impl ModelArrays {
@@ -173,6 +175,7 @@ impl ModelArrays {
             self.geometry,
             self.v_error_bound,
         )
+        .with_lyapunov_form(self.lyapunov_form)
     }
 
     /// Validates the view.
@@ -223,6 +226,7 @@ impl ModelArrays {
             radii: model.table.radii.bytes().to_vec(),
             geometry: model.geometry,
             v_error_bound: model.v_error_bound,
+            lyapunov_form: model.lyapunov_form,
         }
     }
 }

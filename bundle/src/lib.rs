@@ -25,6 +25,7 @@
 //!     geometry: Geometry { robot_radius: 0.1, hazard_radius: 0.15, safety_margin: 0.0,
 //!                          goal_tolerance: 0.1, workspace_bound: 2.0 },
 //!     v_error_bound: 0.01,
+//!     lyapunov_form: Default::default(),
 //! };
 //! arrays.set_inv_step(&[100.0, 100.0]);
 //! arrays.set_table(&[0.1, 0.5], &[0.1, 0.5]);

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use monitor_core::{Bundle, LayerOutput};
+use monitor_core::{Bundle, LayerOutput, LyapunovForm};
 
 use crate::Options;
 use crate::arrays::{arrays, networks};
@@ -80,6 +80,12 @@ fn macros(bundle: &Bundle<'_>, prefix: &str) -> String {
     define("GOAL_TOLERANCE".into(), float(g.goal_tolerance));
     define("WORKSPACE_BOUND".into(), float(g.workspace_bound));
     define("V_ERROR_BOUND".into(), float(model.v_error_bound));
+    // 0 when V is the network's output as it is.
+    let slope = match model.lyapunov_form {
+        LyapunovForm::Network => 0.0,
+        LyapunovForm::Cone { slope } => slope,
+    };
+    define("V_CONE_SLOPE".into(), float(slope));
     out
 }
 

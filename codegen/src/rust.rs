@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use monitor_core::{Bundle, LayerOutput, QLayer, QMlp};
+use monitor_core::{Bundle, LayerOutput, LyapunovForm, QLayer, QMlp};
 
 use crate::Options;
 use crate::arrays::{LayerNames, arrays, networks};
@@ -129,14 +129,24 @@ fn model_static(bundle: &Bundle<'_>, prefix: &str) -> String {
         geometry,
         float(model.v_error_bound),
     ];
-    let body = Expr::Call("Model::new".into(), args).render(4, 4, 0);
+    let mut body = Expr::Call("Model::new".into(), args).render(4, 4, 0);
+    let mut form_import = "";
+    if let LyapunovForm::Cone { slope } = model.lyapunov_form {
+        let _ = write!(
+            body,
+            "\n    .with_lyapunov_form(LyapunovForm::Cone {{ slope: {} }})",
+            float(slope).flat()
+        );
+        form_import = "LyapunovForm, ";
+    }
     format!(
         "\n/// The model: {}.\n\
          // Scales are written as the shortest decimals that parse back to the same `f32`.\n\
          #[allow(clippy::approx_constant)]\n\
          pub static {prefix}MODEL: monitor_core::Model<'static> = {{\n    \
          use monitor_core::{{\n        \
-         Geometry, LayerOutput, LeSlice, Model, ObservationScaling, QLayer, QMlp, RadiusTable,\n    \
+         Geometry, LayerOutput, LeSlice, {form_import}Model, ObservationScaling, QLayer, QMlp,\n        \
+         RadiusTable,\n    \
          }};\n    {body}\n}};\n",
         crate::describe(bundle)
     )

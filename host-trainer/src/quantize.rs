@@ -52,6 +52,7 @@ pub fn quantize_model(
         radii: Vec::new(),
         geometry,
         v_error_bound: 0.0,
+        lyapunov_form: Default::default(),
     };
     arrays.set_inv_step(&inv_step);
     Ok(arrays)

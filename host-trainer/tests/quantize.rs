@@ -31,6 +31,7 @@ fn arrays(v: &Mlp, pi: &Mlp, bx: &StateBox, calib: &Matrix) -> ModelArrays {
         radii: Vec::new(),
         geometry: geometry(),
         v_error_bound: 0.0,
+        lyapunov_form: Default::default(),
     };
     arrays.set_inv_step(&inv_step);
     arrays

@@ -2,7 +2,7 @@
 //! its observation layout, its network shapes and its training provenance,
 //! checked end to end before anything runs it.
 //!
-//! # Format, version 1
+//! # Format, version 2
 //! `magic "MFNL" | version: u16 LE | body | crc32: u32 LE`, where the body is
 //! the postcard encoding of [`Bundle`] and the CRC-32/ISO-HDLC covers every
 //! byte before it. `docs/BUNDLE.md` gives the layout byte by byte. Every array
@@ -30,7 +30,7 @@ use crate::qmlp::{MAX_LAYERS, QMlp};
 /// The first four bytes of every bundle.
 pub const MAGIC: [u8; 4] = *b"MFNL";
 /// The format version this crate reads and writes.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// Magic and version: the bytes before the body.
 pub const HEADER: [u8; 6] = {
     let v = VERSION.to_le_bytes();

@@ -2,6 +2,7 @@
 //! radius table and the robot geometry.
 
 use crate::error::ModelError;
+use crate::form::LyapunovForm;
 use crate::geometry::Geometry;
 use crate::qmlp::{GOAL_DIMS, QMlp};
 use crate::scaling::ObservationScaling;
@@ -18,7 +19,8 @@ pub const MAX_ACTION_DIM: usize = 12;
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Model<'a> {
-    /// The Lyapunov function V: one linear output.
+    /// The network of the Lyapunov function V: one linear output, formed
+    /// into V by [`Model::lyapunov_form`].
     #[cfg_attr(feature = "serde", serde(borrow))]
     pub lyapunov: QMlp<'a>,
     /// The policy: one linear output per action, squashed by `tanh`.
@@ -34,10 +36,14 @@ pub struct Model<'a> {
     pub geometry: Geometry,
     /// A bound on `|V_q − V|` over the state box, added before every lookup.
     pub v_error_bound: f32,
+    /// How V is formed from the network's output.
+    pub lyapunov_form: LyapunovForm,
 }
 
 impl<'a> Model<'a> {
-    /// A model from its parts; nothing is checked until [`Model::validate`].
+    /// A model from its parts, with V the network's output
+    /// ([`LyapunovForm::Network`]); nothing is checked until
+    /// [`Model::validate`].
     pub const fn new(
         lyapunov: QMlp<'a>,
         policy: QMlp<'a>,
@@ -46,7 +52,14 @@ impl<'a> Model<'a> {
         geometry: Geometry,
         v_error_bound: f32,
     ) -> Self {
-        Self { lyapunov, policy, scaling, table, geometry, v_error_bound }
+        let lyapunov_form = LyapunovForm::Network;
+        Self { lyapunov, policy, scaling, table, geometry, v_error_bound, lyapunov_form }
+    }
+
+    /// The model with V formed by `form`.
+    pub const fn with_lyapunov_form(mut self, form: LyapunovForm) -> Self {
+        self.lyapunov_form = form;
+        self
     }
 
     /// Observation dimensions after the goal vector.
@@ -82,6 +95,6 @@ impl<'a> Model<'a> {
         if !(self.v_error_bound.is_finite() && self.v_error_bound >= 0.0) {
             return Err(ModelError::BadScale);
         }
-        Ok(())
+        self.lyapunov_form.validate()
     }
 }

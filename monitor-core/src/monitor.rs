@@ -15,7 +15,9 @@
 //! 2. **Arrival.** With the sink at the final waypoint and the robot within the
 //!    goal tolerance (`d² ≤ tol²`), the step returns [`Status::Reached`] and
 //!    the zero action.
-//! 3. **Checks.** With the sink certified, V is evaluated for it at this
+//! 3. **Checks.** V is the network's output formed by the model's
+//!    [`crate::LyapunovForm`], here and in the search. With the sink
+//!    certified, V is evaluated for it at this
 //!    input ([`Telemetry::v_held`]). When the previous step steered the policy
 //!    to this sink, a rise of V beyond the tolerance, or the robot outside the
 //!    circle that step tested against the hazards, or a position reading
@@ -386,7 +388,7 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
             let mut v = [0.0f32; 1];
             let [scratch, _] = &mut self.scratch;
             self.model.lyapunov.eval_with_partial(partial, goal, scratch, &mut v);
-            v[0]
+            self.model.lyapunov_form.value(v[0], dist2(&sink, position))
         });
         let Some(reference) = self.reference else {
             return Checked { v_held, ..Checked::NONE };
@@ -542,19 +544,20 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
         next: Option<Candidate>,
         to_beat: Option<f32>,
     ) -> (f32, Option<(Candidate, Option<f32>)>) {
-        let lyapunov = &self.model.lyapunov;
+        let (lyapunov, form) = (&self.model.lyapunov, self.model.lyapunov_form);
         let (mut v, mut v_next) = ([0.0f32; 1], [0.0f32; 1]);
         match next {
             Some(next) if self.viable(&next, to_beat) => {
                 let goals = [candidate.goal, next.goal];
                 let out = [v.as_mut_slice(), v_next.as_mut_slice()];
                 lyapunov.eval_pair_with_partial(partial, goals, &mut self.scratch, out);
-                (v[0], Some((next, Some(v_next[0]))))
+                let v_next = form.value(v_next[0], next.reach2);
+                (form.value(v[0], candidate.reach2), Some((next, Some(v_next))))
             }
             _ => {
                 let [scratch, _] = &mut self.scratch;
                 lyapunov.eval_with_partial(partial, candidate.goal, scratch, &mut v);
-                (v[0], next.map(|next| (next, None)))
+                (form.value(v[0], candidate.reach2), next.map(|next| (next, None)))
             }
         }
     }

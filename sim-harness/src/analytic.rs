@@ -53,6 +53,7 @@ pub fn sweeping_model(workspace_bound: f32) -> Result<ModelArrays, QuantizeError
             workspace_bound,
         },
         v_error_bound: GOAL_STEP,
+        lyapunov_form: Default::default(),
     };
     arrays.set_inv_step(&[1.0 / GOAL_STEP, 1.0 / GOAL_STEP]);
     arrays.set_table(&keys(), &keys());

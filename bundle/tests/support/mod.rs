@@ -30,6 +30,7 @@ pub fn tiny_arrays() -> ModelArrays {
             workspace_bound: 2.0,
         },
         v_error_bound: 0.01,
+        lyapunov_form: Default::default(),
     };
     arrays.set_inv_step(&[100.0, 100.0]);
     arrays.set_table(&[0.1, 0.2, 0.4], &[0.05, 0.25, 0.5]);

@@ -59,6 +59,7 @@ pub fn point_like() -> OwnedBundle {
             workspace_bound: 9.0,
         },
         v_error_bound: 0.0625,
+        lyapunov_form: Default::default(),
     };
     let mut inv_step = vec![12.5f32; 2];
     inv_step.extend([10.0f32; 12]);

@@ -75,6 +75,7 @@ impl Fixtures for ModelArrays {
             radii: Vec::new(),
             geometry: point_geometry(),
             v_error_bound: 0.05,
+            lyapunov_form: Default::default(),
         };
         arrays.set_inv_step(&inv_step);
         arrays.set_table(&keys, &radii);
@@ -93,6 +94,7 @@ impl Fixtures for ModelArrays {
             radii: Vec::new(),
             geometry,
             v_error_bound: step,
+            lyapunov_form: Default::default(),
         };
         arrays.set_inv_step(&[1.0 / step, 1.0 / step]);
         arrays.set_table(keys, keys);
