@@ -12,13 +12,15 @@ use host_trainer::quantize::eval::QuantEval;
 use host_trainer::quantize::state_box::StateBox;
 use host_trainer::quantize::{QuantizeConfig, quantize_model};
 use host_trainer::radius::{TableConfig, build_table};
+use host_trainer::v_function::VFunction;
 use model_bundle::ModelArrays;
 use monitor_core::Geometry;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-fn point_model(rng: &mut ChaCha8Rng) -> (Mlp, StateBox, ModelArrays) {
-    let v = Mlp::new(&[14, 64, 64, 1], Activation::Relu, Activation::Identity, rng);
+fn point_model(rng: &mut ChaCha8Rng) -> (VFunction, StateBox, ModelArrays) {
+    let v =
+        VFunction::network(Mlp::new(&[14, 64, 64, 1], Activation::Relu, Activation::Identity, rng));
     let pi = Mlp::new(&[14, 64, 64, 2], Activation::Relu, Activation::Tanh, rng);
     let mut lo = vec![-1.0f32; 14];
     let mut hi = vec![1.0f32; 14];

@@ -13,6 +13,7 @@ use sim_harness::robot::RobotKind;
 use crate::error::{Result, TrainError};
 use crate::evaluate::{LyapunovQuality, ObsBox, ReachSummary};
 use crate::nn::Mlp;
+use crate::v_function::VFunction;
 
 /// Where a model came from and what it measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,7 +47,7 @@ pub struct Artifact {
     /// The policy.
     pub policy: Mlp,
     /// V (absent for plain TD3 and PPO).
-    pub v: Option<Mlp>,
+    pub v: Option<VFunction>,
     /// Visited-observation statistics.
     pub obs_box: ObsBox,
     /// Provenance.
@@ -69,12 +70,26 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 /// I/O or JSON errors naming the file, [`TrainError::Mismatch`] if its shapes are inconsistent.
 pub fn read_mlp(path: &Path) -> Result<Mlp> {
     let net: Mlp = read_json(path)?;
+    check_shape(path, &net)?;
+    Ok(net)
+}
+
+fn check_shape(path: &Path, net: &Mlp) -> Result<()> {
     net.validate().map_err(|e| TrainError::Mismatch {
         what: format!("{}: network shape", path.display()),
         expected: "consistent layers".into(),
         got: e.to_string(),
-    })?;
-    Ok(net)
+    })
+}
+
+/// Reads a V file (a network, with its form if it has one).
+///
+/// # Errors
+/// As [`read_mlp`].
+pub fn read_v(path: &Path) -> Result<VFunction> {
+    let v: VFunction = read_json(path)?;
+    check_shape(path, &v.net)?;
+    Ok(v)
 }
 
 impl Artifact {
@@ -103,7 +118,7 @@ impl Artifact {
         let v_path = dir.join("v.json");
         Ok(Artifact {
             policy: read_mlp(&dir.join("policy.json"))?,
-            v: if v_path.exists() { Some(read_mlp(&v_path)?) } else { None },
+            v: if v_path.exists() { Some(read_v(&v_path)?) } else { None },
             obs_box: read_json(&dir.join("obs_box.json"))?,
             provenance: read_json(&dir.join("provenance.json"))?,
         })

@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::evaluate::Rollouts;
-use crate::nn::Mlp;
+use crate::v_function::VFunction;
 
 /// Upper edges of the distance bins, metres (the last bin is open).
 pub const DISTANCE_EDGES: [f64; 6] = [0.3, 0.5, 1.0, 1.5, 2.0, 3.0];
@@ -57,7 +57,7 @@ struct Row {
     drop: f64,
 }
 
-fn rows_of(v: &Mlp, r: &Rollouts) -> Vec<Row> {
+fn rows_of(v: &VFunction, r: &Rollouts) -> Vec<Row> {
     let (vs, vn) = (v.forward(&r.obs), v.forward(&r.next_obs));
     (0..r.obs.rows)
         .map(|i| {
@@ -89,7 +89,7 @@ fn bin<'a>(label: String, rows: impl Iterator<Item = &'a Row>) -> Bin {
 }
 
 /// Bins the failures of `v` (raw observations in, as saved) on `rollouts`.
-pub fn breakdown(v: &Mlp, rollouts: &Rollouts) -> Breakdown {
+pub fn breakdown(v: &VFunction, rollouts: &Rollouts) -> Breakdown {
     let rows = rows_of(v, rollouts);
     let mut lo = 0.0;
     let mut by_distance = Vec::new();
@@ -147,7 +147,7 @@ pub fn format(b: &Breakdown) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{Activation, Dense, Matrix};
+    use crate::nn::{Activation, Dense, Matrix, Mlp};
 
     /// V = g₀ on a 2-d observation: a step along −g₀ decreases it, one along +g₀ does not.
     #[test]
@@ -157,7 +157,7 @@ mod tests {
         let r = Rollouts { obs, action: Matrix::zeros(2, 2), next_obs: next, age: vec![0, 250] };
         let layers = vec![Dense { inputs: 2, outputs: 1, weight: vec![1.0, 0.0], bias: vec![0.0] }];
         let v = Mlp { layers, hidden: Activation::Relu, output: Activation::Identity };
-        let b = breakdown(&v, &r);
+        let b = breakdown(&VFunction::network(v), &r);
         assert_eq!(b.receding.transitions, 1);
         assert_eq!(b.receding.failed, 1);
         assert_eq!(b.by_distance[0].failed, 1);

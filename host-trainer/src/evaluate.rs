@@ -8,6 +8,7 @@ use sim_harness::robot::RobotKind;
 
 use crate::env::{EnvBatch, EnvSettings};
 use crate::nn::{Matrix, Mlp};
+use crate::v_function::VFunction;
 
 /// Stacks raw observations into one batch.
 pub fn stack(obs: &[Vec<f64>]) -> Matrix {
@@ -151,7 +152,7 @@ pub struct LyapunovQuality {
 }
 
 /// Evaluates `v` (raw observations in, as saved) on `rollouts`; `sink` is the raw sink.
-pub fn lyapunov_quality(v: &Mlp, rollouts: &Rollouts, sink: &[f32]) -> LyapunovQuality {
+pub fn lyapunov_quality(v: &VFunction, rollouts: &Rollouts, sink: &[f32]) -> LyapunovQuality {
     let values = |m: &Matrix| v.forward(m).data;
     let at_sink = values(&Matrix::from_rows(1, sink.len(), sink.to_vec()))[0];
     quality_of(&values(&rollouts.obs), &values(&rollouts.next_obs), at_sink)

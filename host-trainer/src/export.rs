@@ -27,6 +27,7 @@ use crate::quantize::state_box::StateBox;
 use crate::quantize::{QuantizeConfig, quantize_model};
 use crate::radius::check::{CheckConfig, KeyCheck, check_table};
 use crate::radius::{Table, TableConfig, build_table};
+use crate::v_function::VFunction;
 
 /// Box states per error-measurement batch.
 const ERROR_BATCH: usize = 16_384;
@@ -102,7 +103,7 @@ pub struct Certified {
 /// Any [`CertifyError`] of quantization, evaluation or the table, and
 /// [`CertifyError::Model`] if monitor-core rejects the result.
 pub fn export_bundle(
-    v: &Mlp,
+    v: &VFunction,
     policy: &Mlp,
     sink: &[f32],
     calib: &Matrix,
@@ -110,7 +111,7 @@ pub fn export_bundle(
     geometry: Geometry,
     config: &ExportConfig,
 ) -> Result<Certified, CertifyError> {
-    for (net, mlp) in [("lyapunov", v), ("policy", policy)] {
+    for (net, mlp) in [("lyapunov", &v.net), ("policy", policy)] {
         if mlp.inputs() != state_box.dims() {
             return Err(CertifyError::Width { net, expected: state_box.dims(), got: mlp.inputs() });
         }
@@ -175,7 +176,7 @@ enum Draw {
 /// parallel batches.
 fn measure_box(
     q: &QuantEval<'_>,
-    v: &Mlp,
+    v: &VFunction,
     policy: &Mlp,
     bx: &StateBox,
     config: &ExportConfig,

@@ -9,6 +9,7 @@ use crate::log::MetricLog;
 use crate::nn::Mlp;
 use crate::ppo::PpoTrainer;
 use crate::train::Trainer;
+use crate::v_function::VFunction;
 
 /// A run of either learner.
 #[derive(Debug, Clone)]
@@ -107,7 +108,7 @@ impl Learner {
     }
 
     /// V on raw observations, when co-learned.
-    pub fn export_v(&self) -> Option<Mlp> {
+    pub fn export_v(&self) -> Option<VFunction> {
         match self {
             Learner::OffPolicy(t) => t.agent.tnlf.as_ref().map(|v| v.export_v(&t.agent.norm)),
             Learner::Ppo(_) => None,

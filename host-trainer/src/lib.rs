@@ -24,3 +24,4 @@ pub mod quantize;
 pub mod radius;
 pub mod replay;
 pub mod train;
+pub mod v_function;

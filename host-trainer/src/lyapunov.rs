@@ -34,8 +34,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use monitor_core::LyapunovForm;
+
 use crate::nn::{Activation, Adam, Grads, Matrix, Mlp, Tape, mse_grad};
 use crate::norm::{ObsNorm, concat};
+use crate::v_function::VFunction;
 
 /// Hinge margins of the Lyapunov risk.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -183,6 +186,13 @@ pub struct Tnlf {
     floor_norm: Matrix,
     /// The pool row the next update starts at.
     floor_cursor: usize,
+    /// How V is formed from `V̂`'s network difference (module docs).
+    #[serde(default)]
+    form: LyapunovForm,
+    /// Mean and standard deviation of the two goal columns, to read raw goal vectors back
+    /// from normalised rows.
+    #[serde(default)]
+    goal_scale: [(f32, f32); 2],
 }
 
 /// Sizes and optimiser settings of a [`Tnlf`].
@@ -238,7 +248,15 @@ impl Tnlf {
             floor: None,
             floor_norm: Matrix::zeros(0, 0),
             floor_cursor: 0,
+            form: LyapunovForm::Network,
+            goal_scale: goal_scale(norm),
         }
+    }
+
+    /// Forms V as the cone `|V̂| + slope·‖g‖` (module docs).
+    pub fn with_cone(mut self, slope: f32) -> Tnlf {
+        self.form = LyapunovForm::Cone { slope };
+        self
     }
 
     /// Adds the goal floor (module docs).
@@ -273,6 +291,7 @@ impl Tnlf {
 
     /// Rescales the anchors to a new input scaling.
     pub fn set_norm(&mut self, norm: &ObsNorm) {
+        self.goal_scale = goal_scale(norm);
         self.anchors = norm.apply(&self.anchors_raw);
         if let Some(f) = &self.floor {
             self.floor_norm = norm.apply(&f.pool);
@@ -284,12 +303,58 @@ impl Tnlf {
         Matrix::from_rows(1, self.anchors.cols, self.anchors.data[..self.anchors.cols].to_vec())
     }
 
-    /// `V̂` on normalised observations, one column.
+    /// V on normalised observations, one column.
     pub fn value(&self, nobs: &Matrix) -> Matrix {
         let sink = self.v.forward(&self.sink()).data[0];
         let mut out = self.v.forward(nobs);
-        out.data.iter_mut().for_each(|v| *v -= sink);
+        for (r, v) in out.data.iter_mut().enumerate() {
+            *v = self.form.value(*v - sink, self.goal2(nobs.row(r)));
+        }
         out
+    }
+
+    /// `‖g‖²` of the raw goal vector of the normalised row `row`.
+    fn goal2(&self, row: &[f32]) -> f32 {
+        let [(m0, s0), (m1, s1)] = self.goal_scale;
+        let (gx, gy) = (row[0] * s0 + m0, row[1] * s1 + m1);
+        gx * gx + gy * gy
+    }
+
+    /// The risk of the stacked network outputs `out` (rows of `stacked`, the sink at
+    /// `sink_row`) under the form: the risk functions see `V + net(s_o)` in place of each
+    /// output, and their gradient is chained back through `|·|` and the cone.
+    fn formed<R>(
+        &self,
+        stacked: &Matrix,
+        out: &Matrix,
+        sink_row: usize,
+        grad: &mut Matrix,
+        risk: impl FnOnce(&Matrix, &mut Matrix) -> R,
+    ) -> R {
+        let sink = out.data[sink_row];
+        let mut shown = out.clone();
+        let mut signs = vec![1.0f32; out.rows];
+        for (r, (v, sign)) in shown.data.iter_mut().zip(&mut signs).enumerate() {
+            if r != sink_row {
+                let h = *v - sink;
+                *sign = if matches!(self.form, LyapunovForm::Cone { .. }) && h < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                *v = self.form.value(h, self.goal2(stacked.row(r))) + sink;
+            }
+        }
+        let result = risk(&shown, grad);
+        let mut to_sink = 0.0;
+        for (r, (g, sign)) in grad.data.iter_mut().zip(&signs).enumerate() {
+            if r != sink_row {
+                to_sink += *g * (1.0 - sign);
+                *g *= sign;
+            }
+        }
+        grad.data[sink_row] += to_sink;
+        result
     }
 
     /// One step of V on the Lyapunov risk, then one of the Lyapunov-Q towards the updated
@@ -302,8 +367,11 @@ impl Tnlf {
         stacked.rows = 2 * n + self.anchors.rows;
         let (mut tape, mut grad) = (Tape::default(), Matrix::zeros(0, 0));
         let mut grads = Grads::zeros_like(&self.v);
-        let out = self.v.forward_train(&stacked, &mut tape);
-        let risk = lyapunov_risk(out, n, self.margins, self.rest_weight, &mut grad);
+        let out = self.v.forward_train(&stacked, &mut tape).clone();
+        let (margins, rest_weight) = (self.margins, self.rest_weight);
+        let risk = self.formed(&stacked, &out, 2 * n, &mut grad, |shown, grad| {
+            lyapunov_risk(shown, n, margins, rest_weight, grad)
+        });
         self.v.backward(&tape, &grad, &mut grads, None);
         let floor_loss = self.add_floor_grads(&mut tape, &mut grads);
         grads.zero_inputs(&self.blind);
@@ -347,13 +415,21 @@ impl Tnlf {
 
     /// V on raw observations with `V(s_o) = 0` folded in: input scaling into the first layer,
     /// `−net(s_o)` into the last bias.
-    pub fn export_v(&self, norm: &ObsNorm) -> Mlp {
+    pub fn export_v(&self, norm: &ObsNorm) -> VFunction {
         let mut v = norm.fold_into(&self.v);
         let sink = self.v.forward(&self.sink()).data[0];
         let last = v.layers.last_mut().expect("V has layers");
         last.bias[0] -= sink;
-        v
+        VFunction { net: v, form: self.form }
     }
+}
+
+/// Mean and standard deviation of the goal columns of `norm` (identity if it has fewer).
+fn goal_scale(norm: &ObsNorm) -> [(f32, f32); 2] {
+    let col = |i: usize| {
+        (norm.mean.get(i).copied().unwrap_or(0.0), norm.std.get(i).copied().unwrap_or(1.0))
+    };
+    [col(0), col(1)]
 }
 
 #[cfg(test)]
@@ -380,6 +456,40 @@ mod tests {
     }
 
     #[test]
+    fn cone_risk_gradient_matches_finite_differences() {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(6);
+        let shape = TnlfShape { obs_dim: 3, action_dim: 1, hidden: vec![4], lr: 1e-3, clip: 0.0 };
+        let m = RiskMargins { decrease: 0.01, positive: 0.02 };
+        let norm = ObsNorm { mean: vec![0.1, -0.2, 0.0], std: vec![2.0, 0.5, 1.0] };
+        let t = Tnlf::new(&shape, &[0.0; 3], &norm, m, &mut rng).with_cone(2.0);
+        let (n, rows) = (2, 6);
+        let stacked = Matrix::from_rows(
+            rows,
+            3,
+            vec![
+                0.3, 0.1, 1.0, -0.4, 0.2, 0.0, 0.2, 0.3, 1.0, -0.1, 0.1, 0.5, 0.0, 0.0, 0.0, 0.1,
+                0.4, 0.0,
+            ],
+        );
+        let out = Matrix::from_rows(rows, 1, vec![0.5, -0.9, 0.35, -0.2, 0.1, 0.3]);
+        let risk = |o: &Matrix, g: &mut Matrix| {
+            t.formed(&stacked, o, 2 * n, g, |shown, g| lyapunov_risk(shown, n, m, 0.7, g))
+        };
+        let mut g = Matrix::zeros(0, 0);
+        let base = risk(&out, &mut g).loss;
+        let mut scratch = Matrix::zeros(0, 0);
+        for k in 0..rows {
+            let mut p = out.clone();
+            p.data[k] += 1e-3;
+            let fd = (risk(&p, &mut scratch).loss - base) / 1e-3;
+            assert!((fd - g.data[k]).abs() < 1e-2, "row {k}: fd {fd} analytic {}", g.data[k]);
+        }
+        // The cone: V of a row is |out − out(s_o)| + 2·‖g‖ on the raw goal vector.
+        let v = t.value(&stacked);
+        assert!(v.data.iter().all(|&x| x >= 0.0), "{v:?}");
+    }
+
+    #[test]
     fn exported_v_is_zero_at_the_sink() {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
         let norm = ObsNorm { mean: vec![0.1, 9.0], std: vec![2.0, 0.5] };
@@ -394,6 +504,11 @@ mod tests {
         let x = Matrix::from_rows(1, 2, vec![0.7, 9.5]);
         let want = t.value(&norm.apply(&x)).data[0];
         assert!((v.forward(&x).data[0] - want).abs() < 1e-4);
+        // The cone is formed on the raw goal column, in training as in the export.
+        let t = t.with_cone(3.0);
+        let (v, want) = (t.export_v(&norm), t.value(&norm.apply(&x)).data[0]);
+        assert_eq!(v.form, LyapunovForm::Cone { slope: 3.0 });
+        assert!((v.forward(&x).data[0] - want).abs() < 1e-4, "{} {want}", v.forward(&x).data[0]);
     }
 
     #[test]

@@ -16,6 +16,7 @@ use crate::lyapunov::{GoalFloor, RiskMargins, Tnlf, TnlfShape};
 use crate::nn::{Matrix, Mlp};
 use crate::norm::ObsNorm;
 use crate::quantize::state_box::StateBox;
+use crate::v_function::VFunction;
 
 /// Settings of a post-learning fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,6 +43,8 @@ pub struct PostLearnConfig {
     pub blind: Vec<usize>,
     /// Slope of the goal floor over the data's box (none: no floor), V per metre.
     pub floor_slope: Option<f32>,
+    /// Slope of V's cone form (none: V is the network's output), V per metre.
+    pub cone_slope: Option<f32>,
     /// Seed of the data and the initialisation.
     pub seed: u64,
 }
@@ -50,7 +53,7 @@ pub struct PostLearnConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PostLearned {
     /// V as saved.
-    pub v: Mlp,
+    pub v: VFunction,
     /// The raw sink observation.
     pub sink: Vec<f32>,
     /// Mean batch satisfaction over the last 10 % of updates.
@@ -76,6 +79,9 @@ pub fn post_learn(policy: &Mlp, config: &PostLearnConfig) -> PostLearned {
     let mut tnlf = Tnlf::new(&shape, &sink, &norm, config.margins, &mut rng)
         .with_rest(&rest, config.rest.0, &norm)
         .with_blind_inputs(&config.blind);
+    if let Some(slope) = config.cone_slope {
+        tnlf = tnlf.with_cone(slope);
+    }
     if let Some(slope) = config.floor_slope {
         tnlf = tnlf.with_floor(floor_over(&data.obs, config.robot, slope, &mut rng), &norm);
     }

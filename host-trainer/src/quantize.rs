@@ -25,6 +25,7 @@ use monitor_core::qmlp::{MAX_BIAS, MAX_LAYERS};
 use crate::export::error::CertifyError;
 use crate::nn::{Activation, Dense, Matrix, Mlp};
 use crate::quantize::state_box::StateBox;
+use crate::v_function::VFunction;
 
 /// Largest int8 weight magnitude.
 const Q_MAX: f64 = 127.0;
@@ -36,7 +37,7 @@ const Q_MAX: f64 = 127.0;
 /// # Errors
 /// The [`CertifyError`] of [`quantize_net`] for either network.
 pub fn quantize_model(
-    v: &Mlp,
+    v: &VFunction,
     policy: &Mlp,
     state_box: &StateBox,
     calib: &Matrix,
@@ -45,14 +46,14 @@ pub fn quantize_model(
 ) -> Result<ModelArrays, CertifyError> {
     let inv_step = state_box.inv_step();
     let mut arrays = ModelArrays {
-        lyapunov: quantize_net("lyapunov", v, &inv_step, calib, config)?,
+        lyapunov: quantize_net("lyapunov", &v.net, &inv_step, calib, config)?,
         policy: quantize_net("policy", policy, &inv_step, calib, config)?,
         inv_step: Vec::new(),
         keys: Vec::new(),
         radii: Vec::new(),
         geometry,
         v_error_bound: 0.0,
-        lyapunov_form: Default::default(),
+        lyapunov_form: v.form,
     };
     arrays.set_inv_step(&inv_step);
     Ok(arrays)

@@ -44,10 +44,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::export::error::CertifyError;
-use crate::nn::{Matrix, Mlp};
+use crate::nn::Matrix;
 use crate::quantize::eval::QuantEval;
 use crate::quantize::state_box::StateBox;
 use crate::radius::search::{AscentConfig, Objective, ascend};
+use crate::v_function::VFunction;
 
 /// Settings of the table build.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,7 +109,7 @@ pub struct Table {
 /// [`CertifyError::Input`] if a box state or the sink does not quantize,
 /// [`CertifyError::Table`] for fewer than two keys or a degenerate V.
 pub fn build_table(
-    v: &Mlp,
+    v: &VFunction,
     q: &QuantEval<'_>,
     bx: &StateBox,
     bound: f32,
@@ -143,7 +144,7 @@ pub fn build_table(
 
 /// `(V_min, V_max)` of `V_q` over the box, from ascents on `V_f`.
 fn extremes(
-    v: &Mlp,
+    v: &VFunction,
     q: &QuantEval<'_>,
     bx: &StateBox,
     rng: &mut ChaCha8Rng,
@@ -197,7 +198,7 @@ struct Pool {
 
 impl Pool {
     /// Adds the rows of `x` with their `V_f`.
-    fn add(&mut self, v: &Mlp, x: &Matrix) {
+    fn add(&mut self, v: &VFunction, x: &Matrix) {
         self.values.extend(&v.forward(x).data);
         self.norms.extend(x.data.chunks_exact(x.cols).map(|r| r[0].hypot(r[1])));
     }

@@ -6,6 +6,7 @@ use host_trainer::export::{ExportConfig, export_bundle};
 use host_trainer::nn::{Activation, Mlp};
 use host_trainer::quantize::state_box::StateBox;
 use host_trainer::radius::TableConfig;
+use host_trainer::v_function::VFunction;
 use model_bundle::{OwnedBundle, OwnedProvenance};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -59,6 +60,7 @@ fn point_shaped_random_net_has_no_violation() {
     let bx = StateBox::from_ranges(&min, &max, spec.goal_half_width, spec.margin).expect("box");
     let calib = bx.sample_matrix(&mut rng, 5000);
     // No sink: the adaptive draws centre on the box.
+    let v = VFunction::network(v);
     let c = export_bundle(&v, &pi, &[], &calib, bx, spec.geometry, &small()).expect("export");
     let accepted: usize = c.checks.iter().map(|k| k.accepted).sum();
     assert!(accepted > 10_000, "only {accepted} states inside the level sets");

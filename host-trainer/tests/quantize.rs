@@ -5,8 +5,9 @@ use host_trainer::nn::{Activation, Dense, Matrix, Mlp};
 use host_trainer::quantize::eval::{QuantEval, measure};
 use host_trainer::quantize::state_box::StateBox;
 use host_trainer::quantize::{QuantizeConfig, quantize_net};
+use host_trainer::v_function::VFunction;
 use model_bundle::ModelArrays;
-use monitor_core::Geometry;
+use monitor_core::{Geometry, LyapunovForm};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -60,7 +61,7 @@ fn point_shaped_nets_match_the_float_nets() {
     let arrays = arrays(&v, &pi, &bx, &calib);
     let q = QuantEval::new(&arrays).expect("valid nets");
     let test = bx.sample_matrix(&mut rng, 50_000);
-    let err = measure(&q, &v, &pi, &test).expect("in-box states quantize");
+    let err = measure(&q, &VFunction::network(v.clone()), &pi, &test).expect("in box");
     let v_f = v.forward(&test);
     let spread = v_f.data.iter().fold(f32::NEG_INFINITY, |m, &x| m.max(x))
         - v_f.data.iter().fold(f32::INFINITY, |m, &x| m.min(x));
@@ -68,6 +69,13 @@ fn point_shaped_nets_match_the_float_nets() {
     assert!(err.v_max < 0.05 * spread, "V error {err:?} against range {spread}");
     assert!(err.v_mean < 0.01 * spread, "mean V error {err:?} against range {spread}");
     assert!(err.action_max < 0.1, "action error {err:?}");
+    // The cone form adds no error: | |n_q| − |n| | ≤ |n_q − n|, and the cone term is the same
+    // f32 computation on both sides.
+    let form = LyapunovForm::Cone { slope: 3.0 };
+    let cone_arrays = ModelArrays { lyapunov_form: form, ..arrays.clone() };
+    let q = QuantEval::new(&cone_arrays).expect("valid nets");
+    let cone = measure(&q, &VFunction { net: v, form }, &pi, &test).expect("in box");
+    assert!(cone.v_max <= err.v_max + 1e-5, "cone {cone:?} against network {err:?}");
 }
 
 #[test]

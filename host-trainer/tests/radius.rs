@@ -4,13 +4,13 @@
 //! `√(G² + (C − G)²)` beyond.
 
 use host_trainer::export::robot::sweeping_exact;
-use host_trainer::nn::Mlp;
 use host_trainer::quantize::eval::{QuantEval, measure};
 use host_trainer::quantize::state_box::StateBox;
 use host_trainer::quantize::{QuantizeConfig, quantize_model};
 use host_trainer::radius::check::{CheckConfig, check_table};
 use host_trainer::radius::search::AscentConfig;
 use host_trainer::radius::{Table, TableConfig, build_table, make_keys};
+use host_trainer::v_function::VFunction;
 use model_bundle::ModelArrays;
 use monitor_core::Geometry;
 use monitor_core::{LeSlice, RadiusTable};
@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 const G: f32 = 0.3175;
 
 struct Sweeping {
-    v: Mlp,
+    v: VFunction,
     arrays: ModelArrays,
     bx: StateBox,
     bound: f32,

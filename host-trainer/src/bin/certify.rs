@@ -16,6 +16,7 @@ use host_trainer::export::robot::{RobotSpec, sweeping_exact};
 use host_trainer::export::{ExportConfig, export_bundle};
 use host_trainer::nn::Mlp;
 use host_trainer::quantize::state_box::StateBox;
+use host_trainer::v_function::VFunction;
 use model_bundle::{OwnedBundle, OwnedProvenance};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -135,7 +136,7 @@ fn main() -> Result<()> {
 type Range = (Vec<f32>, Vec<f32>);
 
 /// What [`load`] returns.
-type Loaded = (Mlp, Mlp, Range, Vec<f32>, OwnedProvenance);
+type Loaded = (VFunction, Mlp, Range, Vec<f32>, OwnedProvenance);
 
 /// The networks, the visited range, the training sink and the provenance.
 fn load(args: &Args) -> Result<Loaded> {

@@ -20,6 +20,7 @@ use monitor_core::{Geometry, RobotId};
 use sim_harness::robot::RobotKind;
 
 use crate::nn::{Activation, Dense, Mlp};
+use crate::v_function::VFunction;
 
 /// What the export needs to know about a robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,7 +93,7 @@ impl RobotSpec {
 /// and a summing output, and the policy is `tanh(GAIN·g)`. Its level set
 /// `{V ≤ C}` is the L1 ball, of radius exactly `C`: the reference the table
 /// search is tested against.
-pub fn sweeping_exact() -> (Mlp, Mlp) {
+pub fn sweeping_exact() -> (VFunction, Mlp) {
     let hidden = Dense {
         inputs: 2,
         outputs: 4,
@@ -106,5 +107,5 @@ pub fn sweeping_exact() -> (Mlp, Mlp) {
     let policy =
         Dense { inputs: 2, outputs: 2, weight: vec![gain, 0.0, 0.0, gain], bias: vec![0.0; 2] };
     let pi = Mlp { layers: vec![policy], hidden: Activation::Relu, output: Activation::Tanh };
-    (v, pi)
+    (VFunction::network(v), pi)
 }

@@ -10,11 +10,12 @@
 use model_bundle::ModelArrays;
 use monitor_core::qmlp::GOAL_DIMS;
 use monitor_core::qmlp::Partial;
-use monitor_core::{ObservationScaling, QMlp, Scratch};
+use monitor_core::{LyapunovForm, ObservationScaling, QMlp, Scratch};
 use rayon::prelude::*;
 
 use crate::export::error::CertifyError;
 use crate::nn::{Matrix, Mlp};
+use crate::v_function::VFunction;
 
 /// Widest layer this evaluator supports (the car's nets are 128 wide).
 pub const MAX_WIDTH: usize = 256;
@@ -25,6 +26,7 @@ const CHUNK: usize = 512;
 #[derive(Debug, Clone)]
 pub struct QuantEval<'a> {
     lyapunov: QMlp<'a>,
+    form: LyapunovForm,
     policy: QMlp<'a>,
     scaling: ObservationScaling<'a>,
 }
@@ -47,7 +49,9 @@ impl<'a> QuantEval<'a> {
                 return Err(CertifyError::Unsupported { net, why });
             }
         }
-        Ok(Self { lyapunov: view.lyapunov, policy: view.policy, scaling: view.scaling })
+        view.lyapunov_form.validate()?;
+        let form = view.lyapunov_form;
+        Ok(Self { lyapunov: view.lyapunov, form, policy: view.policy, scaling: view.scaling })
     }
 
     /// Input dimensions.
@@ -83,7 +87,8 @@ impl<'a> QuantEval<'a> {
     pub fn value(&self, x: &[f32]) -> Result<f32, CertifyError> {
         let mut v = [0.0f32];
         self.eval(&self.lyapunov, x, &mut v)?;
-        Ok(v[0])
+        let goal2 = x.first().zip(x.get(1)).map_or(0.0, |(gx, gy)| gx * gx + gy * gy);
+        Ok(self.form.value(v[0], goal2))
     }
 
     /// The monitor's action for `x`: the int8 policy squashed by `tanh` and
@@ -172,7 +177,7 @@ impl QuantError {
 /// The first [`CertifyError::Input`].
 pub fn measure(
     q: &QuantEval<'_>,
-    v: &Mlp,
+    v: &VFunction,
     policy: &Mlp,
     x: &Matrix,
 ) -> Result<QuantError, CertifyError> {

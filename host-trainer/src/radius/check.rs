@@ -25,10 +25,11 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::export::error::CertifyError;
-use crate::nn::{Matrix, Mlp};
+use crate::nn::Matrix;
 use crate::quantize::eval::QuantEval;
 use crate::quantize::state_box::StateBox;
 use crate::radius::Table;
+use crate::v_function::VFunction;
 
 /// Draws per batch, a multiple of the three proposal parts.
 const BATCH: usize = 4095;
@@ -80,7 +81,7 @@ pub struct KeyCheck {
 /// # Errors
 /// [`CertifyError::Input`] if a drawn state does not quantize.
 pub fn check_table(
-    v: &Mlp,
+    v: &VFunction,
     q: &QuantEval<'_>,
     bx: &StateBox,
     sink: &[f32],
@@ -103,7 +104,7 @@ struct KeySet {
 }
 
 fn check_key(
-    v: &Mlp,
+    v: &VFunction,
     q: &QuantEval<'_>,
     bx: &StateBox,
     sink: &[f32],
@@ -142,7 +143,7 @@ fn check_key(
 
 /// Adds one batch to `out`; returns how many adaptive draws landed in `L_f`.
 fn count_batch(
-    v: &Mlp,
+    v: &VFunction,
     q: &QuantEval<'_>,
     x: &Matrix,
     set: KeySet,

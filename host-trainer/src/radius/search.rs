@@ -10,8 +10,9 @@
 
 use rayon::prelude::*;
 
-use crate::nn::{Grads, Matrix, Mlp, Tape};
+use crate::nn::{Grads, Matrix, Tape};
 use crate::quantize::state_box::StateBox;
+use crate::v_function::VFunction;
 
 /// Step schedule of the ascent.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,7 +64,7 @@ pub struct AscentResult {
 /// If `start` is not as wide as the box and `v`, or a radius objective has
 /// fewer levels than rows.
 pub fn ascend(
-    v: &Mlp,
+    v: &VFunction,
     bx: &StateBox,
     start: Matrix,
     objective: Objective<'_>,
@@ -106,7 +107,7 @@ pub fn ascend(
 }
 
 fn ascend_chunk(
-    v: &Mlp,
+    v: &VFunction,
     bx: &StateBox,
     mut x: Matrix,
     objective: Objective<'_>,
@@ -114,7 +115,7 @@ fn ascend_chunk(
 ) -> AscentResult {
     let (rows, cols) = (x.rows, x.cols);
     let half: Vec<f32> = bx.lo.iter().zip(&bx.hi).map(|(l, h)| 0.5 * (h - l)).collect();
-    let (mut tape, mut grads) = (Tape::default(), Grads::zeros_like(v));
+    let (mut tape, mut grads) = (Tape::default(), Grads::zeros_like(&v.net));
     let mut grad_out = Matrix::zeros(rows, 1);
     let mut grad_x = Matrix::zeros(rows, cols);
     let mut best = x.clone();
@@ -123,13 +124,16 @@ fn ascend_chunk(
         (config.step_end / config.step_start).powf(1.0 / (config.iterations.max(2) - 1) as f32);
     let mut step = config.step_start;
     for t in 0..=config.iterations {
-        let values = v.forward_train(&x, &mut tape).data.clone();
+        let net = v.net.forward_train(&x, &mut tape).data.clone();
+        let mut values = net.clone();
+        v.form_in_place(&x, &mut values);
         let feasible = track_best(&x, &values, objective, &mut best, &mut best_norm);
         if t == config.iterations {
             break;
         }
-        for (r, g) in grad_out.data.iter_mut().enumerate() {
-            *g = match objective {
+        // dObjective/dV per row.
+        let weights: Vec<f32> = (0..rows)
+            .map(|r| match objective {
                 Objective::Radius { beta, .. } => {
                     if feasible[r] {
                         0.0
@@ -139,12 +143,19 @@ fn ascend_chunk(
                 }
                 Objective::MaxValue => 1.0,
                 Objective::MinValue => -1.0,
-            };
+            })
+            .collect();
+        for ((g, w), n) in grad_out.data.iter_mut().zip(&weights).zip(&net) {
+            *g = w * v.net_slope(*n);
         }
         grads.zero();
-        v.backward(&tape, &grad_out, &mut grads, Some(&mut grad_x));
+        v.net.backward(&tape, &grad_out, &mut grads, Some(&mut grad_x));
         let with_goal = matches!(objective, Objective::Radius { .. });
-        for (row, g) in x.data.chunks_exact_mut(cols).zip(grad_x.data.chunks_exact_mut(cols)) {
+        let rows_and_grads = x.data.chunks_exact_mut(cols).zip(grad_x.data.chunks_exact_mut(cols));
+        for ((row, g), w) in rows_and_grads.zip(&weights) {
+            let cone = v.goal_gradient([row[0], row[1]]);
+            g[0] += w * cone[0];
+            g[1] += w * cone[1];
             take_step(row, g, &half, step, with_goal);
             bx.project(row);
         }

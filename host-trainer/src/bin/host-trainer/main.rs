@@ -20,6 +20,7 @@ use host_trainer::plot::{Curve, Run, plot_curves};
 use host_trainer::postlearn::{PostLearnConfig, post_learn};
 use host_trainer::quantize::eval::QuantEval;
 use host_trainer::train::RunDir;
+use host_trainer::v_function::VFunction;
 use indicatif::{ProgressBar, ProgressStyle};
 use model_bundle::OwnedBundle;
 use sim_harness::robot::RobotKind;
@@ -124,8 +125,20 @@ struct PostArgs {
     v_blind: Vec<String>,
     /// Slope of the goal floor, V per metre of goal distance over the certified box (default:
     /// no floor).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "goal_cone")]
     goal_floor: Option<f32>,
+    /// Forms V as the cone |net| + K·‖g‖, with K in V per metre of goal distance (default: V is
+    /// the network's output).
+    #[arg(long, value_name = "K", value_parser = positive_f32)]
+    goal_cone: Option<f32>,
+}
+
+fn positive_f32(s: &str) -> std::result::Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(k) if k.is_finite() && k > 0.0 => Ok(k),
+        Ok(k) => Err(format!("{k} is not a finite positive slope")),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 #[derive(clap::Args)]
@@ -280,7 +293,7 @@ fn train(a: TrainArgs) -> Result<()> {
 /// Measures reach rate, Lyapunov quality and the observation box, and prints them.
 fn measure(
     policy: Mlp,
-    v: Option<Mlp>,
+    v: Option<VFunction>,
     mut provenance: Provenance,
     env: EnvSettings,
     seed: u64,
@@ -343,6 +356,7 @@ fn postlearn(a: PostArgs) -> Result<()> {
         ),
         blind: blind_columns(robot, if a.v_blind.is_empty() { &c.lyap_blind } else { &a.v_blind })?,
         floor_slope: a.goal_floor,
+        cone_slope: a.goal_cone,
         seed: a.seed,
     };
     let t = std::time::Instant::now();
@@ -353,9 +367,10 @@ fn postlearn(a: PostArgs) -> Result<()> {
         fitted.final_batch_satisfied
     );
     let provenance = Provenance {
-        algo: match a.goal_floor {
-            Some(k) => format!("postlearn({}, goal floor {k})", model.provenance.algo),
-            None => format!("postlearn({})", model.provenance.algo),
+        algo: match (a.goal_floor, a.goal_cone) {
+            (Some(k), _) => format!("postlearn({}, goal floor {k})", model.provenance.algo),
+            (_, Some(k)) => format!("postlearn({}, goal cone {k})", model.provenance.algo),
+            (None, None) => format!("postlearn({})", model.provenance.algo),
         },
         steps: a.updates,
         git_commit: git_commit(),
@@ -399,7 +414,12 @@ fn eval(a: EvalArgs) -> Result<()> {
 
 /// Table III's numbers for the int8 V of the bundle at `path` and for the float `v`, on the
 /// transitions whose both states lie in the bundle's input box (the monitor rejects the others).
-fn compare_quantized(path: &Path, data: &Rollouts, v: Option<&Mlp>, sink: &[f32]) -> Result<()> {
+fn compare_quantized(
+    path: &Path,
+    data: &Rollouts,
+    v: Option<&VFunction>,
+    sink: &[f32],
+) -> Result<()> {
     let bundle = OwnedBundle::read(path)?;
     let q = QuantEval::new(&bundle.arrays)?;
     let (mut vs, mut vn, mut inside) = (Vec::new(), Vec::new(), Vec::new());
