@@ -367,10 +367,13 @@ fn postlearn(a: PostArgs) -> Result<()> {
         fitted.final_batch_satisfied
     );
     let provenance = Provenance {
-        algo: match (a.goal_floor, a.goal_cone) {
-            (Some(k), _) => format!("postlearn({}, goal floor {k})", model.provenance.algo),
-            (_, Some(k)) => format!("postlearn({}, goal cone {k})", model.provenance.algo),
-            (None, None) => format!("postlearn({})", model.provenance.algo),
+        algo: {
+            let base = controller_algo(&model.provenance.algo);
+            match (a.goal_floor, a.goal_cone) {
+                (Some(k), _) => format!("postlearn({base}, goal floor {k})"),
+                (_, Some(k)) => format!("postlearn({base}, goal cone {k})"),
+                (None, None) => format!("postlearn({base})"),
+            }
         },
         steps: a.updates,
         git_commit: git_commit(),
@@ -388,6 +391,15 @@ fn postlearn(a: PostArgs) -> Result<()> {
     );
     art.save(&a.out)?;
     Ok(())
+}
+
+/// The algorithm that trained the controller of a model labelled `algo`: a post-learned
+/// model keeps its controller and only replaces V, so `postlearn(colearn, …)` names `colearn`.
+fn controller_algo(algo: &str) -> &str {
+    match algo.strip_prefix("postlearn(") {
+        Some(inner) => controller_algo(inner.split([',', ')']).next().unwrap_or(inner)),
+        None => algo,
+    }
 }
 
 fn eval(a: EvalArgs) -> Result<()> {
