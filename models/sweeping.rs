@@ -104,8 +104,7 @@ pub static RADII: [u8; 256] = [
 #[allow(clippy::approx_constant)]
 pub static MODEL: monitor_core::Model<'static> = {
     use monitor_core::{
-        Geometry, LayerOutput, LeSlice, Model, ObservationScaling, QLayer, QMlp,
-        RadiusTable,
+        Geometry, LayerOutput, LeSlice, Model, ObservationScaling, QLayer, QMlp, RadiusTable,
     };
     Model::new(
         QMlp::new([

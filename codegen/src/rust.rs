@@ -130,24 +130,24 @@ fn model_static(bundle: &Bundle<'_>, prefix: &str) -> String {
         float(model.v_error_bound),
     ];
     let mut body = Expr::Call("Model::new".into(), args).render(4, 4, 0);
-    let mut form_import = "";
+    // The import list as rustfmt fills it: one line unless the form's name joins it.
+    let mut imports =
+        "Geometry, LayerOutput, LeSlice, Model, ObservationScaling, QLayer, QMlp, RadiusTable,";
     if let LyapunovForm::Cone { slope } = model.lyapunov_form {
         let _ = write!(
             body,
             "\n    .with_lyapunov_form(LyapunovForm::Cone {{ slope: {} }})",
             float(slope).flat()
         );
-        form_import = "LyapunovForm, ";
+        imports = "Geometry, LayerOutput, LeSlice, LyapunovForm, Model, ObservationScaling, \
+                   QLayer, QMlp,\n        RadiusTable,";
     }
     format!(
         "\n/// The model: {}.\n\
          // Scales are written as the shortest decimals that parse back to the same `f32`.\n\
          #[allow(clippy::approx_constant)]\n\
          pub static {prefix}MODEL: monitor_core::Model<'static> = {{\n    \
-         use monitor_core::{{\n        \
-         Geometry, LayerOutput, LeSlice, {form_import}Model, ObservationScaling, QLayer, QMlp,\n        \
-         RadiusTable,\n    \
-         }};\n    {body}\n}};\n",
+         use monitor_core::{{\n        {imports}\n    }};\n    {body}\n}};\n",
         crate::describe(bundle)
     )
 }

@@ -24,7 +24,10 @@ fn output_is_deterministic() {
 #[test]
 fn output_is_already_rustfmt_formatted() {
     let named = options().with_name("ABCDEFGHIJKLMNOP").unwrap();
+    let mut cone = support::point_like();
+    cone.arrays.lyapunov_form = monitor_core::LyapunovForm::Cone { slope: 3.0 };
     let cases = [
+        (cone, options(), "cone.rs"),
         (support::tiny(), options(), "tiny.rs"),
         (support::tiny(), named.clone(), "tiny_named.rs"),
         (support::point_like(), options(), "point.rs"),
