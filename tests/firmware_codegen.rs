@@ -347,12 +347,12 @@ fn alarms_scene(readings: &[[f32; INTRINSIC]]) -> SceneData {
 
 /// Where the robot starts in the `worst` scene, behind the path's start.
 const WORST_START: [f32; 2] = [-0.02, 0.0];
-/// The one near hazard of the `worst` scene's first step, 0.61 m from the
+/// The one near hazard of the `worst` scene's first step, 0.56 m from the
 /// path's start at 187° to it: its clearance breaks the larger circles of every
 /// further candidate while their reach keeps it, and the nearest candidate's
 /// smallest circle keeps it too ([`search_worst_hazard`] found it; the
 /// assertions of [`worst_scene`] hold the scene to it).
-const WORST_HAZARD: [f32; 2] = [-0.60545313, -0.074340224];
+const WORST_HAZARD: [f32; 2] = [-0.5558258, -0.06824676];
 
 /// The point worst case, step after step: K = 49 candidates all V-evaluated
 /// (none reaches the table's largest radius), 128 hazards measured for each,
