@@ -289,9 +289,9 @@ impl From<ModelError> for BundleError {
 /// ```
 /// use monitor_core::bundle::{BundleError, check_frame, checksum};
 /// assert_eq!(check_frame(b"MFNL"), Err(BundleError::TooShort { len: 4 }));
-/// let mut file = *b"MFNL\x02\x00\0\0\0\0";
-/// assert_eq!(check_frame(&file), Err(BundleError::UnknownVersion(2)));
-/// file[4] = 1;
+/// let mut file = *b"MFNL\x03\x00\0\0\0\0";
+/// assert_eq!(check_frame(&file), Err(BundleError::UnknownVersion(3)));
+/// file[4] = 2;
 /// assert!(matches!(check_frame(&file), Err(BundleError::BadCrc { .. })));
 /// let crc = checksum(&file[..6]).to_le_bytes();
 /// file[6..].copy_from_slice(&crc);

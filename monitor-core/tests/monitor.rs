@@ -3,8 +3,8 @@
 mod support;
 
 use monitor_core::{
-    Checks, FaultReason, LeSlice, ModelError, Monitor, Point, RadiusTable, SearchConfig, Status,
-    StepInput,
+    Checks, FaultReason, LeSlice, LyapunovForm, ModelError, Monitor, Point, RadiusTable,
+    SearchConfig, Status, StepInput,
 };
 use support::{Fixtures, ModelArrays, f32_bytes, sweeping_geometry};
 
@@ -33,6 +33,29 @@ fn free_space_advances_to_the_furthest_candidate() {
     assert_eq!(out.decision.level, Some(3));
     assert!(out.decision.action.as_slice()[0] > 0.5);
     assert_eq!(out.telemetry.candidates, 10);
+}
+
+#[test]
+fn the_cone_form_adds_the_goal_distance_to_v() {
+    let network = model();
+    let form = LyapunovForm::Cone { slope: 0.25 };
+    let cone = ModelArrays { lyapunov_form: form, ..network.clone() };
+    let position = Point::new(0.0, 0.013);
+    let path = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
+    let config = SearchConfig { step: STEP, candidates: 3 };
+    let (network, cone) = (network.view(), cone.view());
+    let mut with_network = TestMonitor::new(&network, config).unwrap();
+    let mut with_cone = TestMonitor::new(&cone, config).unwrap();
+    with_network.set_path(&path).unwrap();
+    with_cone.set_path(&path).unwrap();
+    let (a, b) = (with_network.step(&input(position, &[])), with_cone.step(&input(position, &[])));
+    assert_eq!(a.decision.sink, b.decision.sink);
+    let sink = b.decision.sink;
+    // The L1 network's V of the goal vector (0.03, -0.013), one int8 step per centimetre.
+    assert_eq!(a.telemetry.v, 4.0 * STEP);
+    let (dx, dy) = (sink.x - position.x, sink.y - position.y);
+    assert_eq!(b.telemetry.v, 4.0 * STEP + 0.25 * libm::sqrtf(dx * dx + dy * dy));
+    assert_eq!(form.value(-4.0 * STEP, dx * dx + dy * dy), b.telemetry.v);
 }
 
 #[test]
