@@ -12,7 +12,7 @@
 //!   (ideal sensors) on the seeded level-1 map [`TRACK_SEED`] with its eight
 //!   hazards, along the first [`TRACK_WAYPOINTS`] waypoints of the RRT* path
 //!   planned with the shipped planner margin, until a few steps after their
-//!   end (187 steps). Each step holds the frame the board's monitor read;
+//!   end (133 steps). Each step holds the frame the board's monitor read;
 //!   replayed through the firmware's monitor, the frames must give the
 //!   board's decisions, so the recording is the run.
 //! - `faults` (NaN and infinite inputs, a negative NaN with a payload,

@@ -304,8 +304,8 @@ impl<'m, const P: usize, const K: usize, const W: usize> Monitor<'m, P, K, W> {
     ///
     /// | target | instructions | time | stack |
     /// |---|---|---|---|
-    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 394 035 | est. 0.50–0.54 M cycles, 3.0–3.2 ms at 168 MHz | 2 896 B painted, 2 968 B static bound |
-    /// | the same, the sweeping model (V 2→4→1, `K = 20`, `H = 128`) | 48 861 | est. 60–69 k cycles, 357–409 µs at 168 MHz | 2 652 B painted |
+    /// | Cortex-M4F, `arm-dsp` (`bash firmware/wcet.sh`, QEMU plugin) | 396 696 | est. 0.51–0.55 M cycles, 3.0–3.3 ms at 168 MHz | 2 896 B painted, 2 968 B static bound |
+    /// | the same, the sweeping model (V 2→4→1, `K = 20`, `H = 128`) | 48 905 | est. 60–69 k cycles, 357–410 µs at 168 MHz | 2 652 B painted |
     /// | x86-64 AVX2 (`bash monitor-core/benches/instructions.sh`) | 166 051 | 20.3 µs median, 95 % CI [18.8, 21.8] (criterion, 2-core EPYC VM) | – |
     ///
     /// The instruction counts are exact and repeat run to run; the cycles
