@@ -13,8 +13,8 @@
 //! `+ w · mean_j V̂(r_j)²`. The sink's magnetometer follows the authors' convention of 0, but a
 //! resting robot reads `|m| = 0.5` in some heading, and a V that is zero only at `s_o` sits far
 //! above zero where the monitor needs it small (`results/point-shipped.md`). The positivity hinge is applied to `s′`
-//! as well, because Table III counts `V(s′) > 0`. Positivity itself cannot be structural: the
-//! monitor evaluates V with a linear last layer, so no output non-linearity may enforce it.
+//! as well, because Table III counts `V(s′) > 0`. With the network form positivity is not
+//! structural: the int8 network's last layer is linear.
 //! The decrease hinge is the paper's, on `V(s′) − V(s)`, not the authors' constant target of 0.2
 //! (REFERENCE.md, bug 1).
 //!
@@ -23,6 +23,13 @@
 //! say nothing about most of that box (a magnetometer off its circle, speeds no run reached), and
 //! wherever V dips low far from the goal, the level set's projection, hence every radius, grows.
 //! With the floor, `{V ≤ C}` lies within `‖g‖ ≤ C / k` wherever the hinge holds.
+//!
+//! **Cone form.** Optionally ([`Tnlf::with_cone`]), V is `|V̂(s)| + k·‖g‖`
+//! (`monitor_core::form`, which the monitor applies in `f32` after the int8 network): `V ≥ 0`,
+//! `V(s_o) = 0` and `V ≥ k·‖g‖` then hold on every state, so `{V ≤ C}` lies within
+//! `‖g‖ ≤ C / k` with no loss over the box, and the network need not carry the rise with the
+//! goal distance, which narrows its range and so its int8 error. The risk above is taken on
+//! the formed values; its gradient passes through `|·|` by the sign of `V̂`.
 //!
 //! **Blind inputs.** V may ignore chosen observation columns: their first-layer weights start at
 //! zero and never receive a gradient. A Lyapunov function is a function of the state; the
