@@ -10,11 +10,9 @@
 # are the committed E2E controllers (models/e2e/<robot>, results/e2e.md) through
 # `host-trainer baseline`. Noise, as in results/faults.md: the position reading σ 0.02 m for
 # the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car. Under noise the
-# monitor's runtime checks are set for a noisy sensor: no circle check, where the certified
-# circles are smaller than the position noise and the check trips on the noise alone, and a
-# Lyapunov tolerance above the V noise: 50b for the sweeping robot (b = 2.5 mm, an eighth of
-# its noise), 12b for point and car (b ≈ 0.1 in the cone form, circles from 0.04 m against
-# σ 0.05 m; 12b ≈ 1.2 is the tolerance 4b gave the goal-floor models, b ≈ 0.3).
+# monitor's runtime checks are set for a noisy sensor, as results/faults.md advises: the
+# Lyapunov tolerance 4b for point and car; for the sweeping robot, whose b = 2.5 mm is an
+# eighth of its noise and whose circle check trips on the noise alone, 50b and no circle check.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p sim-harness -p host-trainer
@@ -27,7 +25,7 @@ noise_flags() {
   if [[ $1 == sweeping ]]; then echo "--position-noise 0.02"; else echo "--position-noise 0.05 --sensor-noise 0.02"; fi
 }
 noisy_checks() {
-  if [[ $1 == sweeping ]]; then echo "--v-rise-bounds 50 --no-circle-check"; else echo "--v-rise-bounds 12 --no-circle-check"; fi
+  if [[ $1 == sweeping ]]; then echo "--v-rise-bounds 50 --no-circle-check"; else echo "--v-rise-bounds 4"; fi
 }
 lyapunov_csv() {
   if [[ $1 == sweeping ]]; then echo "results/sweeping-analytic-l$2$3.csv"; else echo "results/$1-shipped-l$2$3.csv"; fi
