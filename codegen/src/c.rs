@@ -80,7 +80,8 @@ fn macros(bundle: &Bundle<'_>, prefix: &str) -> String {
     define("GOAL_TOLERANCE".into(), float(g.goal_tolerance));
     define("WORKSPACE_BOUND".into(), float(g.workspace_bound));
     define("V_ERROR_BOUND".into(), float(model.v_error_bound));
-    // 0 when V is the network's output as it is.
+    // V = |n| + V_CONE_SLOPE·sqrtf(gx·gx + gy·gy), each operation rounded to nearest f32
+    // (monitor_core::form); 0 when V is the network's output n as it is.
     let slope = match model.lyapunov_form {
         LyapunovForm::Network => 0.0,
         LyapunovForm::Cone { slope } => slope,

@@ -1,9 +1,10 @@
 //! The trained model as the quantization and radius-table step reads it:
 //! `models/trained/<robot>/{policy,v,obs_box,provenance}.json`.
 //!
-//! The networks are the float [`Mlp`]s on raw observations: input scaling folded into the first
+//! The networks are float [`Mlp`]s on raw observations: input scaling folded into the first
 //! layer, `V(s_o) = 0` folded into V's last bias. The policy is `[obs, h, h, act]` with ReLU
-//! hidden layers and tanh outputs, V `[obs, h, h, 1]` with a linear output.
+//! hidden layers and tanh outputs; V is a [`VFunction`], a `[obs, h, h, 1]` network with a
+//! linear output and the form that makes V of it (`v.json` without a form: the output as it is).
 
 use std::path::Path;
 
@@ -89,6 +90,11 @@ fn check_shape(path: &Path, net: &Mlp) -> Result<()> {
 pub fn read_v(path: &Path) -> Result<VFunction> {
     let v: VFunction = read_json(path)?;
     check_shape(path, &v.net)?;
+    v.form.validate().map_err(|e| TrainError::Mismatch {
+        what: format!("{}: the form of V", path.display()),
+        expected: "a finite positive cone slope".into(),
+        got: format!("{:?}: {e}", v.form),
+    })?;
     Ok(v)
 }
 

@@ -198,7 +198,7 @@ pub struct Tnlf {
     form: LyapunovForm,
     /// Mean and standard deviation of the two goal columns, to read raw goal vectors back
     /// from normalised rows.
-    #[serde(default)]
+    #[serde(default = "identity_goal_scale")]
     goal_scale: [(f32, f32); 2],
 }
 
@@ -261,13 +261,26 @@ impl Tnlf {
     }
 
     /// Forms V as the cone `|V̂| + slope·‖g‖` (module docs).
+    ///
+    /// # Panics
+    /// With a goal floor (see [`Tnlf::with_floor`]).
     pub fn with_cone(mut self, slope: f32) -> Tnlf {
+        assert!(self.floor.is_none(), "the goal floor and the cone form exclude each other");
         self.form = LyapunovForm::Cone { slope };
         self
     }
 
     /// Adds the goal floor (module docs).
+    ///
+    /// # Panics
+    /// With the cone form: the floor hinges the network's `V̂`, and would make it carry the
+    /// rise with the goal distance that the cone already adds.
     pub fn with_floor(mut self, floor: GoalFloor, norm: &ObsNorm) -> Tnlf {
+        assert_eq!(
+            self.form,
+            LyapunovForm::Network,
+            "the goal floor and the cone form exclude each other"
+        );
         self.floor = Some(floor);
         self.set_norm(norm);
         self
@@ -429,6 +442,12 @@ impl Tnlf {
         last.bias[0] -= sink;
         VFunction { net: v, form: self.form }
     }
+}
+
+/// The goal scaling of a checkpoint saved before the cone form existed; [`Tnlf::set_norm`]
+/// replaces it.
+fn identity_goal_scale() -> [(f32, f32); 2] {
+    [(0.0, 1.0); 2]
 }
 
 /// Mean and standard deviation of the goal columns of `norm` (identity if it has fewer).

@@ -61,6 +61,9 @@ pub struct PostLearned {
 }
 
 /// Fits V and the Lyapunov-Q to `policy` (raw observations in).
+///
+/// # Panics
+/// With both a goal floor and a cone slope ([`Tnlf::with_floor`]).
 pub fn post_learn(policy: &Mlp, config: &PostLearnConfig) -> PostLearned {
     let data = collect(policy, config.robot, config.env, config.transitions, config.seed);
     let env = GoalEnv::new(config.robot, config.env);

@@ -129,3 +129,34 @@ fn large_bias_widens_the_channel_scale() {
     let bias = i32::from_le_bytes(net.0[0].bias[..4].try_into().expect("4 bytes"));
     assert!(bias.abs() <= 1 << 30, "bias {bias}");
 }
+
+/// The monitor's V of its chosen sink, in the cone form, is bit for bit the value the
+/// certification computes for the same observation.
+#[test]
+fn the_monitor_forms_v_as_the_certification_does() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let v = Mlp::new(&[14, 64, 64, 1], Activation::Relu, Activation::Identity, &mut rng);
+    let pi = Mlp::new(&[14, 64, 64, 2], Activation::Relu, Activation::Tanh, &mut rng);
+    let bx = point_box();
+    let calib = bx.sample_matrix(&mut rng, 5_000);
+    let mut arrays = arrays(&v, &pi, &bx, &calib);
+    arrays.lyapunov_form = LyapunovForm::Cone { slope: 3.0 };
+    let keys: Vec<f32> = (1..=64).map(|k| k as f32 * 0.5).collect();
+    let radii: Vec<f32> = keys.iter().map(|k| (k / 3.0).min(0.5)).collect();
+    arrays.set_table(&keys, &radii);
+    let q = QuantEval::new(&arrays).expect("valid nets");
+    let model = arrays.view();
+    let config = monitor_core::SearchConfig { step: 0.02, candidates: 10 };
+    let mut monitor = monitor_core::Monitor::<'_, 4, 10, 64>::new(&model, config).expect("valid");
+    monitor
+        .set_path(&[monitor_core::Point::new(0.0, 0.0), monitor_core::Point::new(1.0, 0.0)])
+        .unwrap();
+    let position = monitor_core::Point::new(-0.05, 0.02);
+    let mut x = bx.sample_matrix(&mut rng, 1).data;
+    let input = monitor_core::StepInput { position, intrinsic: &x[2..], hazards: &[] };
+    let out = monitor.step(&input);
+    let sink = out.decision.sink;
+    assert!(out.decision.level.is_some(), "{out:?}");
+    (x[0], x[1]) = (sink.x - position.x, sink.y - position.y);
+    assert_eq!(q.value(&x).expect("in the box").to_bits(), out.telemetry.v.to_bits());
+}

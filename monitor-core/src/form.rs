@@ -11,11 +11,14 @@
 //! ```
 //!
 //! so `V ≥ k·‖g‖` holds on every state, and `{V ≤ C}` lies within
-//! `‖g‖ ≤ C / k` whatever the network does. The two terms are computed in
-//! `f32` from exact inputs: `‖g‖` is [`libm::sqrtf`] (correctly rounded) of
-//! the squared goal distance the search already holds, so host and target
-//! agree bit for bit, and `| |n_q| − |n| | ≤ |n_q − n|` keeps the network's
-//! quantization error bound valid for V.
+//! `‖g‖ ≤ C / k` whatever the network does. `‖g‖` is [`libm::sqrtf`]
+//! (correctly rounded) of the squared goal distance `gx·gx + gy·gy` in
+//! `f32` ([`crate::geometry::dist2`], which the search already holds), the
+//! same operations in the same order on host and target, so both agree bit
+//! for bit; the certification forms its float V the same way on the unrounded
+//! goal vector, so the cone term is identical in both, and
+//! `| |n_q| − |n| | ≤ |n_q − n|` keeps the network's quantization error bound
+//! valid for V.
 
 use crate::error::ModelError;
 

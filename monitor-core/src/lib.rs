@@ -29,8 +29,8 @@
 //! - Determinism: integer arithmetic and IEEE `f32` basic operations, in a
 //!   fixed order, so host and target decide bit for bit the same. Every
 //!   rounding, saturation and tie rule is written where it happens:
-//!   [`requant`], [`qmlp`], [`ObservationScaling`], [`RadiusTable::lookup`],
-//!   [`geometry`], [`check`] and [`monitor`].
+//!   [`requant`], [`qmlp`], [`form`], [`ObservationScaling`],
+//!   [`RadiusTable::lookup`], [`geometry`], [`check`] and [`monitor`].
 //! - No `unsafe` code, except in the optional `simd` kernel
 //!   ([`kernel`], x86-64 AVX2), whose results equal the portable kernel's bit
 //!   for bit.
