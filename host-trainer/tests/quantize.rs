@@ -51,11 +51,17 @@ fn point_box() -> StateBox {
     StateBox::new(lo, hi).expect("valid box")
 }
 
+/// Random V and policy of the point's shapes.
+fn point_nets(rng: &mut ChaCha8Rng) -> (Mlp, Mlp) {
+    let v = Mlp::new(&[14, 64, 64, 1], Activation::Relu, Activation::Identity, rng);
+    let pi = Mlp::new(&[14, 64, 64, 2], Activation::Relu, Activation::Tanh, rng);
+    (v, pi)
+}
+
 #[test]
 fn point_shaped_nets_match_the_float_nets() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let v = Mlp::new(&[14, 64, 64, 1], Activation::Relu, Activation::Identity, &mut rng);
-    let pi = Mlp::new(&[14, 64, 64, 2], Activation::Relu, Activation::Tanh, &mut rng);
+    let (v, pi) = point_nets(&mut rng);
     let bx = point_box();
     let calib = bx.sample_matrix(&mut rng, 20_000);
     let arrays = arrays(&v, &pi, &bx, &calib);
@@ -135,8 +141,7 @@ fn large_bias_widens_the_channel_scale() {
 #[test]
 fn the_monitor_forms_v_as_the_certification_does() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let v = Mlp::new(&[14, 64, 64, 1], Activation::Relu, Activation::Identity, &mut rng);
-    let pi = Mlp::new(&[14, 64, 64, 2], Activation::Relu, Activation::Tanh, &mut rng);
+    let (v, pi) = point_nets(&mut rng);
     let bx = point_box();
     let calib = bx.sample_matrix(&mut rng, 5_000);
     let mut arrays = arrays(&v, &pi, &bx, &calib);
