@@ -3,6 +3,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use monitor_core::LyapunovForm;
+
 use crate::export::Certified;
 use crate::export::error::CertifyError;
 use crate::quantize::eval::{LEVELS, QuantError, level_floor};
@@ -41,6 +43,15 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Certification of the {robot} model\n");
     let _ = writeln!(md, "Produced by `{command}`.\n");
+    let form = match c.arrays.lyapunov_form {
+        LyapunovForm::Network => "V is the network's output `n(s)`.".to_owned(),
+        LyapunovForm::Cone { slope } => {
+            format!(
+                "V is the cone form `|n(s)| + {slope}·‖g‖` of the network's output (`monitor_core::form`)."
+            )
+        }
+    };
+    let _ = writeln!(md, "{form}\n");
     let _ = writeln!(md, "## State box\n\n| dim | lo | hi | inv_step |\n|---|---|---|---|");
     for (i, ((lo, hi), s)) in
         c.state_box.lo.iter().zip(&c.state_box.hi).zip(c.state_box.inv_step()).enumerate()
