@@ -45,7 +45,7 @@ use monitor_core::LyapunovForm;
 
 use crate::nn::{Activation, Adam, Grads, Matrix, Mlp, Tape, mse_grad};
 use crate::norm::{ObsNorm, concat};
-use crate::v_function::VFunction;
+use crate::v_function::{VFunction, net_slope};
 
 /// Hinge margins of the Lyapunov risk.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -357,11 +357,7 @@ impl Tnlf {
         for (r, (v, sign)) in shown.data.iter_mut().zip(&mut signs).enumerate() {
             if r != sink_row {
                 let h = *v - sink;
-                *sign = if matches!(self.form, LyapunovForm::Cone { .. }) && h < 0.0 {
-                    -1.0
-                } else {
-                    1.0
-                };
+                *sign = net_slope(self.form, h);
                 *v = self.form.value(h, self.goal2(stacked.row(r))) + sink;
             }
         }

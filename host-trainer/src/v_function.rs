@@ -44,19 +44,9 @@ impl VFunction {
         }
     }
 
-    /// `∂V/∂n` at the network output `net`: the sign the cone's `|n|` gives
-    /// it (+1 at 0, where either side serves an ascent).
+    /// `∂V/∂n` at the network output `net` ([`net_slope`]).
     pub fn net_slope(&self, net: f32) -> f32 {
-        match self.form {
-            LyapunovForm::Network => 1.0,
-            LyapunovForm::Cone { .. } => {
-                if net < 0.0 {
-                    -1.0
-                } else {
-                    1.0
-                }
-            }
-        }
+        net_slope(self.form, net)
     }
 
     /// `∂V/∂g` of the cone's `k·‖g‖` at the goal vector `g` (0 at the sink).
@@ -64,6 +54,15 @@ impl VFunction {
         let LyapunovForm::Cone { slope } = self.form else { return [0.0; 2] };
         let norm = g[0].hypot(g[1]);
         if norm > 0.0 { [slope * g[0] / norm, slope * g[1] / norm] } else { [0.0; 2] }
+    }
+}
+
+/// `∂V/∂n` of `form` at the network output `net`: the sign the cone's `|n|` gives it (+1 at
+/// 0, where either side serves a descent or an ascent).
+pub fn net_slope(form: LyapunovForm, net: f32) -> f32 {
+    match form {
+        LyapunovForm::Cone { .. } if net < 0.0 => -1.0,
+        _ => 1.0,
     }
 }
 
