@@ -136,12 +136,17 @@ impl Agent {
         self.actor.forward(&self.norm.apply(obs))
     }
 
-    /// One update on `batch` (module docs).
-    pub fn update(&mut self, batch: &Batch) -> UpdateStats {
+    /// One update on `batch` (module docs); V and the Lyapunov-Q step on `lyap_batch` when
+    /// given (`lyap_window`), else on `batch`.
+    pub fn update(&mut self, batch: &Batch, lyap_batch: Option<&Batch>) -> UpdateStats {
         let nobs = self.norm.apply(&batch.obs);
         let nnext = self.norm.apply(&batch.next_obs);
         let (critic_loss, mean_q) = self.update_critics(batch, &nobs, &nnext);
-        let tnlf = self.tnlf.as_mut().map(|t| t.update(&nobs, &batch.action, &nnext));
+        let norm = &self.norm;
+        let tnlf = self.tnlf.as_mut().map(|t| match lyap_batch {
+            Some(b) => t.update(&norm.apply(&b.obs), &b.action, &norm.apply(&b.next_obs)),
+            None => t.update(&nobs, &batch.action, &nnext),
+        });
         if self.config.alpha_gate {
             self.alpha_on |= mean_q > 0.0;
         } else {

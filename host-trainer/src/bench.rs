@@ -48,7 +48,7 @@ impl UpdateBench {
     /// One sampled batch and one update.
     pub fn step(&mut self) {
         let batch = self.replay.sample(&mut self.rng, self.batch_size);
-        std::hint::black_box(self.agent.update(&batch));
+        std::hint::black_box(self.agent.update(&batch, None));
     }
 
     /// Updates per second over `iters` updates after `iters / 10` of warm-up.

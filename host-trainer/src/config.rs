@@ -162,6 +162,11 @@ pub struct TrainConfig {
     /// (`"gyro.0"`), named as in the bundle's observation layout ([`crate::lyapunov`]).
     #[serde(default)]
     pub lyap_blind: Vec<String>,
+    /// V and the Lyapunov-Q train on the newest this many transitions (0: the whole replay, as
+    /// the critics). Table III certifies the current policy, whose transitions the old
+    /// policies' crowd out of a million-transition buffer.
+    #[serde(default)]
+    pub lyap_window: usize,
     /// Reward per metre of progress towards the goal (Eq. 10 scaled).
     pub progress_scale: f64,
     /// Reward on arrival.
@@ -217,6 +222,7 @@ impl TrainConfig {
             lyap_rest_weight: 1.0,
             lyap_rest_states: 64,
             lyap_blind: Vec::new(),
+            lyap_window: 0,
             progress_scale: 10.0,
             arrival_bonus: 20.0,
             goals: GoalConfig {

@@ -117,6 +117,20 @@ impl ReplayBuffer {
         self.gather(&idx)
     }
 
+    /// `n` transitions drawn uniformly with replacement from the newest `window` (all when
+    /// fewer are stored).
+    ///
+    /// # Panics
+    /// If the buffer is empty or `window` is 0.
+    pub fn sample_recent(&self, rng: &mut dyn RngCore, n: usize, window: usize) -> Batch {
+        assert!(self.len > 0 && window > 0, "sampling an empty window");
+        let w = window.min(self.len);
+        let newest = self.head + self.capacity - 1;
+        let idx: Vec<usize> =
+            (0..n).map(|_| (newest - rng.random_range(0..w)) % self.capacity).collect();
+        self.gather(&idx)
+    }
+
     /// The transitions at `idx`, in that order.
     pub fn gather(&self, idx: &[usize]) -> Batch {
         let (o, a) = (self.obs_dim, self.action_dim);
@@ -153,5 +167,20 @@ mod tests {
         assert_eq!(all.obs.data, vec![3.0, 4.0, 2.0]);
         assert_eq!(all.next_obs.data, vec![4.0, 5.0, 3.0]);
         assert_eq!(all.terminal.data, vec![0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn recent_window_holds_only_the_newest() {
+        use rand::SeedableRng;
+        let mut b = ReplayBuffer::new(1, 1, 4);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        b.push(&[0.0], &[0.0], 0.0, &[1.0], false);
+        assert_eq!(b.sample_recent(&mut rng, 8, 2).obs.data, vec![0.0; 8]);
+        for k in 1..7 {
+            b.push(&[k as f32], &[0.0], 0.0, &[1.0], false);
+        }
+        let got = b.sample_recent(&mut rng, 200, 2).obs.data;
+        assert!(got.iter().all(|&x| x == 5.0 || x == 6.0), "{got:?}");
+        assert!(got.contains(&5.0) && got.contains(&6.0));
     }
 }

@@ -215,11 +215,11 @@ impl Trainer {
         }
         let actions = unstack(&actions);
         let envs = self.envs.as_mut().expect("created above");
-        let (agent, replay, rng, batch_size) =
-            (&mut self.agent, &self.replay, &mut self.rng, self.config.batch_size);
+        let (agent, replay, rng) = (&mut self.agent, &self.replay, &mut self.rng);
+        let sizes = (self.config.batch_size, self.config.lyap_window);
         let (steps, stats) = rayon::join(
             || envs.step(&actions),
-            || (0..k).map(|_| agent.update(&replay.sample(rng, batch_size))).collect::<Vec<_>>(),
+            || (0..k).map(|_| update(agent, replay, rng, sizes)).collect::<Vec<_>>(),
         );
         stats.iter().for_each(|s| acc.add(s));
         let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
@@ -377,6 +377,19 @@ pub(crate) fn load_checkpoint<T: DeserializeOwned>(path: &Path) -> Result<T> {
 
 /// The environments of a run at `env_steps`, from a stream seeded by the seed and the step
 /// count (a resumed run restarts its episodes at rest).
+/// One update on a uniform batch; V and the Lyapunov-Q take a batch of the newest
+/// `lyap_window` transitions when that is set.
+fn update(
+    agent: &mut Agent,
+    replay: &ReplayBuffer,
+    rng: &mut ChaCha8Rng,
+    (n, window): (usize, usize),
+) -> UpdateStats {
+    let batch = replay.sample(rng, n);
+    let recent = (window > 0 && agent.tnlf.is_some()).then(|| replay.sample_recent(rng, n, window));
+    agent.update(&batch, recent.as_ref())
+}
+
 pub(crate) fn env_batch(c: &TrainConfig, env_steps: usize) -> EnvBatch {
     let seed = c.seed ^ (env_steps as u64).rotate_left(32);
     EnvBatch::new(c.robot, EnvSettings::from_config(c), c.num_envs, seed)
