@@ -172,7 +172,7 @@ fn closed_loop() -> (SceneData, Vec<StepOutput>) {
     let mut monitor = BoardMonitor::new(&MODEL, search_config(kind)).expect("the model fits");
     monitor.set_path(&points(&path)).expect("the path fits the board");
     let body = start_at(&map, &path);
-    let mut board = Board::new(body, monitor, map.hazards(), Hardware::default(), seed);
+    let mut board = Board::new(body, monitor, map.hazards(), Hardware::default(), seed).unwrap();
     let mut steps = Vec::new();
     let mut outputs: Vec<StepOutput> = Vec::new();
     let mut reached = 0;

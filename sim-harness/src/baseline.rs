@@ -21,6 +21,7 @@ use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
 
 use crate::episode::{plan_with_fallback, step_budget, stream};
+use crate::estimator::PositionEstimator;
 use crate::map::{Level, Map, Point, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
 use crate::planner::Algorithm;
@@ -56,6 +57,9 @@ pub struct Noise {
     pub position: f64,
     /// Of every intrinsic reading, in its own unit.
     pub sensor: f64,
+    /// The policy reads this estimate of the position ([`crate::estimator`], fresh for each
+    /// episode), as the monitor's board can; `None` reads the raw position.
+    pub filter: Option<PositionEstimator>,
 }
 
 /// What every episode of a baseline run shares.
@@ -210,7 +214,10 @@ impl Sensors {
         for x in &mut self.intrinsic {
             *x += gauss(&mut self.rng, ss);
         }
-        position
+        match &mut self.noise.filter {
+            Some(filter) => filter.update(robot, position, &self.intrinsic),
+            None => position,
+        }
     }
 }
 
@@ -281,7 +288,8 @@ mod tests {
     fn runs_are_seeded_and_noise_changes_them() {
         let c = config(Guidance::Waypoints);
         assert_eq!(evaluate(&Straight, &c, 4, 7), evaluate(&Straight, &c, 4, 7));
-        let noisy = BaselineConfig { noise: Noise { position: 0.05, sensor: 0.0 }, ..c };
+        let noisy =
+            BaselineConfig { noise: Noise { position: 0.05, sensor: 0.0, filter: None }, ..c };
         assert_ne!(evaluate(&Straight, &c, 4, 7), evaluate(&Straight, &noisy, 4, 7));
     }
 }

@@ -21,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use crate::estimator::{FilterError, PositionEstimator};
 use crate::robot::Robot;
 
 /// The monitor as the simulated board instantiates it: up to 512 waypoints,
@@ -54,6 +55,10 @@ pub struct Hardware {
     /// Constant error added to the position reading, metres, world x and y.
     #[serde(default)]
     pub position_offset: [f64; 2],
+    /// Gain of the board's position estimate ([`crate::estimator`]), which the
+    /// monitor reads in place of the position reading; `None` feeds it raw.
+    #[serde(default)]
+    pub position_filter: Option<f64>,
 }
 
 impl Default for Hardware {
@@ -68,6 +73,7 @@ impl Default for Hardware {
             stuck: None,
             delay: 0,
             position_offset: [0.0; 2],
+            position_filter: None,
         }
     }
 }
@@ -123,6 +129,7 @@ pub struct Board<'m> {
     pending: VecDeque<Vec<f64>>,
     /// The frozen reading of a stuck sensor, once it has frozen.
     frozen: Option<Frame>,
+    estimator: Option<PositionEstimator>,
     period: usize,
 }
 
@@ -138,16 +145,26 @@ impl std::fmt::Debug for Board<'_> {
 impl<'m> Board<'m> {
     /// A board around `robot` and `monitor`, with hazards in world coordinates
     /// and a seed for the sensor and actuator imperfections.
+    ///
+    /// # Errors
+    /// A position filter whose gain is outside `(0, 1]`, or on a robot with no
+    /// odometry ([`Robot::planar_velocity`]).
     pub fn new(
         robot: Box<dyn Robot>,
         monitor: BoardMonitor<'m>,
         hazards: &[[f64; 2]],
         hardware: Hardware,
         seed: u64,
-    ) -> Self {
+    ) -> Result<Self, FilterError> {
         let action = vec![0.0; robot.action_dim()];
         let pending = std::iter::repeat_n(action.clone(), hardware.delay).collect();
-        Self {
+        let estimator = hardware.position_filter.map(PositionEstimator::new).transpose()?;
+        let mut reading = vec![0.0; robot.intrinsic_dim()];
+        robot.intrinsic_obs(&mut reading);
+        if estimator.is_some() && robot.planar_velocity(&reading).is_none() {
+            return Err(FilterError::NoOdometry(robot.kind()));
+        }
+        Ok(Self {
             robot,
             monitor,
             hazards: hazards.iter().map(|h| Point::new(h[0] as f32, h[1] as f32)).collect(),
@@ -157,8 +174,9 @@ impl<'m> Board<'m> {
             action,
             pending,
             frozen: None,
+            estimator,
             period: 0,
-        }
+        })
     }
 
     /// The simulated robot.
@@ -179,7 +197,13 @@ impl<'m> Board<'m> {
     /// One control period: sample, decide, actuate (after the control delay,
     /// saturated), and advance the robot.
     pub fn period(&mut self) -> StepOutput {
-        let frame = self.sample();
+        let mut frame = self.sample();
+        if let Some(estimator) = &mut self.estimator {
+            let z = [f64::from(frame.position.x), f64::from(frame.position.y)];
+            let intrinsic: Vec<f64> = frame.intrinsic.iter().map(|&v| f64::from(v)).collect();
+            let [x, y] = estimator.update(self.robot.as_ref(), z, &intrinsic);
+            frame.position = Point::new(x as f32, y as f32);
+        }
         let input = StepInput {
             position: frame.position,
             intrinsic: &frame.intrinsic,

@@ -8,6 +8,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::board::{Board, BoardMonitor, Hardware};
+use crate::estimator::FilterError;
 use crate::map::passage::Grid;
 use crate::map::{Level, Map, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
@@ -58,6 +59,9 @@ pub enum EpisodeError {
         /// Why.
         source: PathError,
     },
+    /// The board's settings do not fit the robot.
+    #[error("board rejected: {0}")]
+    Board(FilterError),
 }
 
 /// The step budget of a level: `1000 · level²`.
@@ -110,7 +114,8 @@ pub fn run_episode(
     monitor.set_path(&waypoints).map_err(|source| EpisodeError::Path { episode, source })?;
     let mut robot = make_robot(config.robot);
     robot.reset(&mut ChaCha8Rng::seed_from_u64(stream(seed, 2)), map.start());
-    let board = Board::new(robot, monitor, map.hazards(), config.hardware, stream(seed, 3));
+    let board = Board::new(robot, monitor, map.hazards(), config.hardware, stream(seed, 3))
+        .map_err(EpisodeError::Board)?;
     run_loop(board, &map, config, &mut result, trace);
     Ok(result)
 }

@@ -10,6 +10,7 @@ pub mod analytic;
 pub mod baseline;
 pub mod board;
 pub mod episode;
+pub mod estimator;
 pub mod evaluation;
 pub mod map;
 pub mod metrics;

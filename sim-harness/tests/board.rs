@@ -24,7 +24,7 @@ fn board_run_with(
     monitor.set_path(&[Point::new(0.0, 0.0), Point::new(2.0, 0.0)]).unwrap();
     let mut robot = make_robot(RobotKind::Sweeping);
     robot.reset(&mut ChaCha8Rng::seed_from_u64(0), [0.0, 0.0]);
-    let mut board = Board::new(robot, monitor, &[[1.0, 1.0]], hardware, 7);
+    let mut board = Board::new(robot, monitor, &[[1.0, 1.0]], hardware, 7).unwrap();
     let mut positions = Vec::new();
     let mut statuses = Vec::new();
     for _ in 0..periods {
@@ -147,4 +147,20 @@ fn summary_follows_the_paper() {
     assert!((s.steps_std - 50.0).abs() < 1e-12);
     assert_eq!(s.plan_failures, 1);
     assert!((s.hold_fraction - 4.0 / 350.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_position_filter_needs_odometry_and_a_gain_in_range() {
+    use sim_harness::estimator::FilterError;
+    let arrays = sweeping_model(3.0).unwrap();
+    let model = arrays.view();
+    let board = |kind, gain| {
+        let monitor = BoardMonitor::new(&model, search_config(RobotKind::Sweeping)).unwrap();
+        let hardware = Hardware { position_filter: Some(gain), ..Hardware::default() };
+        Board::new(make_robot(kind), monitor, &[], hardware, 0).map(|_| ())
+    };
+    let sweeping = RobotKind::Sweeping;
+    assert_eq!(board(sweeping, 0.1), Err(FilterError::NoOdometry(sweeping)));
+    assert_eq!(board(RobotKind::Point, 0.0), Err(FilterError::Gain(0.0)));
+    assert_eq!(board(RobotKind::Point, 0.1), Ok(()));
 }

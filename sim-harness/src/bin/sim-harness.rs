@@ -35,7 +35,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run seeded episodes and print the paper's metrics.
-    Eval(EvalArgs),
+    Eval(Box<EvalArgs>),
     /// Draw one traced episode: hazards, path, certified circles and track.
     Plot(PlotArgs),
 }
@@ -107,6 +107,11 @@ struct EvalArgs {
     /// Constant error of the position reading, metres: `X,Y`.
     #[arg(long, value_parser = offset, allow_hyphen_values = true)]
     position_offset: Option<[f64; 2]>,
+    /// Feed the monitor the board's position estimate, the reading fused with
+    /// the odometry at this gain in (0, 1] (point and car; see
+    /// `sim_harness::estimator`), instead of the raw reading.
+    #[arg(long, value_parser = fraction, allow_negative_numbers = true)]
+    position_filter: Option<f64>,
     /// Turn the monitor's runtime checks of the certificate off.
     #[arg(long, conflicts_with_all = ["v_rise_bounds", "no_circle_check", "frozen_steps"])]
     no_checks: bool,
@@ -233,6 +238,7 @@ fn hardware(args: &EvalArgs) -> Hardware {
         }),
         delay: usize::from(args.delay),
         position_offset: args.position_offset.unwrap_or([0.0; 2]),
+        position_filter: args.position_filter,
     }
 }
 

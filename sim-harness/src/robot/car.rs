@@ -276,6 +276,13 @@ impl Robot for Car {
     fn boxed_clone(&self) -> Box<dyn Robot> {
         Box::new(self.clone())
     }
+
+    fn planar_velocity(&self, intrinsic: &[f64]) -> Option<[f64; 2]> {
+        let [.., mx, my, _, vx, vy, _] = *intrinsic else { return None };
+        let field_y = model::MAGNETIC_FIELD[1];
+        (intrinsic.len() == INTRINSIC_DIM)
+            .then(|| super::compass_velocity([vx, vy], [mx, my], field_y))?
+    }
 }
 
 #[cfg(test)]

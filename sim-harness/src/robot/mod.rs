@@ -82,6 +82,14 @@ pub trait Robot: Send + Sync + fmt::Debug {
     /// A boxed copy with the same state.
     fn boxed_clone(&self) -> Box<dyn Robot>;
 
+    /// The world-frame planar velocity, m/s, that an intrinsic reading implies: its
+    /// velocimeter turned by the heading its magnetometer reads ([`compass_velocity`]). `None`
+    /// for a robot without those sensors, or a reading of the wrong width.
+    fn planar_velocity(&self, intrinsic: &[f64]) -> Option<[f64; 2]> {
+        let _ = intrinsic;
+        None
+    }
+
     /// Length of the full observation: the goal vector plus the intrinsic sensors.
     fn obs_dim(&self) -> usize {
         2 + self.intrinsic_dim()
@@ -98,6 +106,24 @@ pub trait Robot: Send + Sync + fmt::Debug {
         out[1] = goal[1] - p[1];
         self.intrinsic_obs(&mut out[2..]);
     }
+}
+
+/// World velocity from a body-frame velocity `(vx, vy)` and a body-frame magnetometer
+/// reading `(mx, my)` of a world field `(0, field_y)`: the reading is the field turned by
+/// `−ψ`, `(field_y·sin ψ, field_y·cos ψ)`, so it gives the heading without a trigonometric
+/// call. `None` when the reading has no direction.
+pub(crate) fn compass_velocity(
+    [vx, vy]: [f64; 2],
+    [mx, my]: [f64; 2],
+    field_y: f64,
+) -> Option<[f64; 2]> {
+    let (s, c) = (mx / field_y, my / field_y);
+    let norm = s.hypot(c);
+    if norm.is_nan() || norm <= 1e-6 {
+        return None;
+    }
+    let (s, c) = (s / norm, c / norm);
+    Some([c * vx - s * vy, s * vx + c * vy])
 }
 
 impl Clone for Box<dyn Robot> {

@@ -245,6 +245,11 @@ impl Robot for Point {
     fn boxed_clone(&self) -> Box<dyn Robot> {
         Box::new(self.clone())
     }
+
+    fn planar_velocity(&self, intrinsic: &[f64]) -> Option<[f64; 2]> {
+        let [.., mx, my, _, vx, vy, _] = *intrinsic else { return None };
+        (intrinsic.len() == 12).then(|| super::compass_velocity([vx, vy], [mx, my], MAGNETIC_Y))?
+    }
 }
 
 #[cfg(test)]

@@ -7,8 +7,10 @@ use anyhow::{Context, Result, bail};
 use host_trainer::artifact::Artifact;
 use host_trainer::baseline::MlpPolicy;
 use sim_harness::baseline::{self, BaselineConfig, Guidance, Noise};
+use sim_harness::estimator::PositionEstimator;
 use sim_harness::map::Level;
 use sim_harness::metrics::{Summary, write_csv};
+use sim_harness::robot::RobotKind;
 
 #[derive(clap::Args)]
 pub(crate) struct BaselineArgs {
@@ -37,6 +39,11 @@ pub(crate) struct BaselineArgs {
     /// Standard deviation of every other sensor reading.
     #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     sensor_noise: f64,
+    /// The policy reads the position estimate of this gain in (0, 1], the reading fused
+    /// with the odometry (point and car; `sim_harness::estimator`), as `sim-harness eval
+    /// --position-filter` gives the monitor.
+    #[arg(long)]
+    position_filter: Option<f64>,
     /// Per-episode results.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -70,7 +77,11 @@ pub(crate) fn run(a: BaselineArgs) -> Result<()> {
     };
     let mut config = BaselineConfig::new(robot, level, guidance);
     config.planner_margin = a.planner_margin.or(config.planner_margin);
-    config.noise = Noise { position: a.position_noise, sensor: a.sensor_noise };
+    let filter = a.position_filter.map(PositionEstimator::new).transpose()?;
+    if filter.is_some() && robot == RobotKind::Sweeping {
+        bail!("--position-filter: the sweeping robot has no odometry to filter its position with");
+    }
+    config.noise = Noise { position: a.position_noise, sensor: a.sensor_noise, filter };
     let started = std::time::Instant::now();
     let results = baseline::evaluate(&policy, &config, a.episodes, a.seed);
     let wall = started.elapsed().as_secs_f64();

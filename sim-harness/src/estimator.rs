@@ -1,0 +1,148 @@
+//! The board's position estimate, for a position sensor too noisy to feed the
+//! monitor raw.
+//!
+//! Each period the previous estimate is carried forward by the odometry, the
+//! mean of the last two velocity readings ([`Robot::planar_velocity`]) over one
+//! control period, and then pulled towards the position reading by a constant
+//! gain `k`: a complementary filter, the steady state of a Kalman filter for a
+//! position that the odometry moves and a sensor reads in white noise. With
+//! reading noise σ and exact odometry the estimate's error has the standard
+//! deviation `σ·√(k/(2 − k))` (0.23σ at `k = 0.1`); the velocity noise adds a
+//! drift that the gain pulls back, so the error stays bounded.
+//!
+//! The estimate no longer repeats a frozen position reading bit for bit (the
+//! odometry still moves it), so with the filter on, the monitor's
+//! frozen-position check does not see a stuck position sensor; the gain
+//! then pulls the estimate to the frozen reading instead.
+//!
+//! A reading with a non-finite coordinate passes through unchanged, so the
+//! monitor faults on it, and leaves the estimate as it was.
+
+use crate::robot::{Robot, RobotKind};
+
+/// Why a board cannot estimate the position.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum FilterError {
+    /// The gain is outside `(0, 1]`.
+    #[error("position filter gain {0} is not in (0, 1]")]
+    Gain(f64),
+    /// The robot reads no velocity to carry the estimate between readings.
+    #[error("the {0:?} robot has no odometry to filter its position with")]
+    NoOdometry(RobotKind),
+}
+
+/// A constant-gain position estimate (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionEstimator {
+    gain: f64,
+    estimate: Option<[f64; 2]>,
+    velocity: [f64; 2],
+}
+
+impl PositionEstimator {
+    /// An estimator that weighs each reading by `gain`, in `(0, 1]` (1: the raw reading).
+    ///
+    /// # Errors
+    /// [`FilterError::Gain`] outside `(0, 1]`.
+    pub fn new(gain: f64) -> Result<Self, FilterError> {
+        if gain > 0.0 && gain <= 1.0 {
+            Ok(Self { gain, estimate: None, velocity: [0.0; 2] })
+        } else {
+            Err(FilterError::Gain(gain))
+        }
+    }
+
+    /// The estimate after the position reading `z` and the intrinsic reading
+    /// `intrinsic` of `robot`; the first finite reading starts it.
+    pub fn update(&mut self, robot: &dyn Robot, z: [f64; 2], intrinsic: &[f64]) -> [f64; 2] {
+        let Some(velocity) =
+            robot.planar_velocity(intrinsic).filter(|v| v.iter().all(|c| c.is_finite()))
+        else {
+            return z;
+        };
+        if !z.iter().all(|c| c.is_finite()) {
+            return z;
+        }
+        let dt = robot.control_period();
+        let next = match self.estimate {
+            None => z,
+            Some(e) => std::array::from_fn(|i| {
+                let predicted = e[i] + 0.5 * (self.velocity[i] + velocity[i]) * dt;
+                predicted + self.gain * (z[i] - predicted)
+            }),
+        };
+        (self.estimate, self.velocity) = (Some(next), velocity);
+        next
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{RobotKind, make_robot};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    fn intrinsic(robot: &dyn Robot) -> Vec<f64> {
+        let mut raw = vec![0.0; robot.intrinsic_dim()];
+        robot.intrinsic_obs(&mut raw);
+        raw
+    }
+
+    /// RMS error of the raw readings and of the estimate over a random drive.
+    fn errors(kind: RobotKind, gain: f64, sigma: f64) -> (f64, f64) {
+        let mut robot = make_robot(kind);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        robot.reset(&mut rng, [0.0, 0.0]);
+        let mut est = PositionEstimator::new(gain).unwrap();
+        let noise = Normal::new(0.0, sigma).unwrap();
+        let (mut raw2, mut est2) = (0.0, 0.0);
+        let mut action = vec![0.0; robot.action_dim()];
+        for step in 0..2000 {
+            if step % 50 == 0 {
+                action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..1.0));
+            }
+            robot.step(&action);
+            let p = robot.position();
+            let z = [p[0] + noise.sample(&mut rng), p[1] + noise.sample(&mut rng)];
+            let e = est.update(robot.as_ref(), z, &intrinsic(robot.as_ref()));
+            if step >= 100 {
+                raw2 += (z[0] - p[0]).powi(2) + (z[1] - p[1]).powi(2);
+                est2 += (e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2);
+            }
+        }
+        ((raw2 / 3800.0).sqrt(), (est2 / 3800.0).sqrt())
+    }
+
+    #[test]
+    fn odometry_follows_the_robot() {
+        for kind in [RobotKind::Point, RobotKind::Car] {
+            let (_, clean) = errors(kind, 0.001, 0.0);
+            assert!(clean < 0.01, "{kind:?}: dead reckoning drifted {clean} m");
+        }
+    }
+
+    #[test]
+    fn the_estimate_is_closer_than_the_reading() {
+        for kind in [RobotKind::Point, RobotKind::Car] {
+            let (raw, est) = errors(kind, 0.1, 0.05);
+            assert!((raw - 0.05).abs() < 0.005, "{kind:?}: raw {raw}");
+            assert!(est < 0.3 * raw, "{kind:?}: estimate {est} against raw {raw}");
+        }
+    }
+
+    #[test]
+    fn bad_readings_pass_through_and_change_nothing() {
+        let robot = make_robot(RobotKind::Point);
+        let mut est = PositionEstimator::new(0.5).unwrap();
+        let obs = intrinsic(robot.as_ref());
+        assert_eq!(est.update(robot.as_ref(), [1.0, 2.0], &obs), [1.0, 2.0]);
+        let before = est;
+        assert!(est.update(robot.as_ref(), [f64::NAN, 0.0], &obs)[0].is_nan());
+        assert_eq!(est, before);
+        let sweeping = make_robot(RobotKind::Sweeping);
+        assert_eq!(est.update(sweeping.as_ref(), [5.0, 5.0], &[]), [5.0, 5.0]);
+        assert!(PositionEstimator::new(0.0).is_err() && PositionEstimator::new(1.5).is_err());
+    }
+}
