@@ -3,13 +3,17 @@
 # (results/tables.py). 100 seeded episodes per cell, seeds 0-99, the same maps for every method.
 #
 #   bash results/tables.sh [ROBOT ...] | tee results/tables-run.txt     default: sweeping point car
+#   RUNS=noise bash results/tables.sh point car                          only the noisy cells
 #
 # Every run prints its summary row with its wall time; the machine comes first.
 #
 # H-Lyapunov is the shipped int8 model through monitor-core (sim-harness eval); E2E and H-E2E
 # are the committed E2E controllers (models/e2e/<robot>, results/e2e.md) through
 # `host-trainer baseline`. Noise, as in results/faults.md: the position reading σ 0.02 m for
-# the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car. Under noise the
+# the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car. Point and car
+# read their position through the board's estimate (`--position-filter 0.05`, the reading
+# fused with the odometry of their velocimeter and magnetometer: sim_harness::estimator), every
+# method alike; the sweeping robot has no odometry sensor and reads it raw. Under noise the
 # monitor's runtime checks are set for a noisy sensor, as results/faults.md advises: the
 # Lyapunov tolerance 4b for point and car; for the sweeping robot, whose b = 2.5 mm is an
 # eighth of its noise and whose circle check trips on the noise alone, 50b and no circle check.
@@ -22,7 +26,11 @@ robots=("$@")
 [[ ${#robots[@]} -gt 0 ]] || robots=(sweeping point car)
 
 noise_flags() {
-  if [[ $1 == sweeping ]]; then echo "--position-noise 0.02"; else echo "--position-noise 0.05 --sensor-noise 0.02"; fi
+  if [[ $1 == sweeping ]]; then
+    echo "--position-noise 0.02"
+  else
+    echo "--position-noise 0.05 --sensor-noise 0.02 --position-filter 0.05"
+  fi
 }
 noisy_checks() {
   if [[ $1 == sweeping ]]; then echo "--v-rise-bounds 50 --no-circle-check"; else echo "--v-rise-bounds 4"; fi
@@ -33,7 +41,7 @@ lyapunov_csv() {
 
 for robot in "${robots[@]}"; do
   for level in 1 2 3; do
-    for run in clean noise; do
+    for run in ${RUNS:-clean noise}; do
       flags="" checks="" suffix=""
       if [[ $run == noise ]]; then flags="$(noise_flags "$robot")" checks="$(noisy_checks "$robot")" suffix="-noise"; fi
       echo "== $robot level $level $run"

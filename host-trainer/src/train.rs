@@ -375,8 +375,6 @@ pub(crate) fn load_checkpoint<T: DeserializeOwned>(path: &Path) -> Result<T> {
         .map_err(|source| TrainError::Checkpoint { path: path.into(), source })
 }
 
-/// The environments of a run at `env_steps`, from a stream seeded by the seed and the step
-/// count (a resumed run restarts its episodes at rest).
 /// One update on a uniform batch; V and the Lyapunov-Q take a batch of the newest
 /// `lyap_window` transitions when that is set.
 fn update(
@@ -390,6 +388,8 @@ fn update(
     agent.update(&batch, recent.as_ref())
 }
 
+/// The environments of a run at `env_steps`, from a stream seeded by the seed and the step
+/// count (a resumed run restarts its episodes at rest).
 pub(crate) fn env_batch(c: &TrainConfig, env_steps: usize) -> EnvBatch {
     let seed = c.seed ^ (env_steps as u64).rotate_left(32);
     EnvBatch::new(c.robot, EnvSettings::from_config(c), c.num_envs, seed)

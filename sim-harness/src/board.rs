@@ -78,6 +78,13 @@ impl Default for Hardware {
     }
 }
 
+/// Whether `robot`'s sensors give the estimator a velocity, as its reading now shows.
+fn has_odometry(robot: &dyn Robot) -> bool {
+    let mut reading = vec![0.0; robot.intrinsic_dim()];
+    robot.intrinsic_obs(&mut reading);
+    robot.planar_velocity(&reading).is_some()
+}
+
 /// What the monitor reads when a frame is lost.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -159,9 +166,7 @@ impl<'m> Board<'m> {
         let action = vec![0.0; robot.action_dim()];
         let pending = std::iter::repeat_n(action.clone(), hardware.delay).collect();
         let estimator = hardware.position_filter.map(PositionEstimator::new).transpose()?;
-        let mut reading = vec![0.0; robot.intrinsic_dim()];
-        robot.intrinsic_obs(&mut reading);
-        if estimator.is_some() && robot.planar_velocity(&reading).is_none() {
+        if estimator.is_some() && !has_odometry(robot.as_ref()) {
             return Err(FilterError::NoOdometry(robot.kind()));
         }
         Ok(Self {

@@ -15,8 +15,10 @@
 //! frozen-position check does not see a stuck position sensor; the gain
 //! then pulls the estimate to the frozen reading instead.
 //!
-//! A reading with a non-finite coordinate passes through unchanged, so the
-//! monitor faults on it, and leaves the estimate as it was.
+//! A frame with a non-finite position or velocity passes through unchanged,
+//! so the monitor faults on it. The estimate then waits: the next good frame
+//! carries it forward over every period since the last one, so a lost frame
+//! does not leave it behind a moving robot.
 
 use crate::robot::{Robot, RobotKind};
 
@@ -27,7 +29,7 @@ pub enum FilterError {
     #[error("position filter gain {0} is not in (0, 1]")]
     Gain(f64),
     /// The robot reads no velocity to carry the estimate between readings.
-    #[error("the {0:?} robot has no odometry to filter its position with")]
+    #[error("the {0} robot has no odometry to filter its position with")]
     NoOdometry(RobotKind),
 }
 
@@ -37,6 +39,8 @@ pub struct PositionEstimator {
     gain: f64,
     estimate: Option<[f64; 2]>,
     velocity: [f64; 2],
+    /// Periods since the frame of `estimate` and `velocity`.
+    periods: u32,
 }
 
 impl PositionEstimator {
@@ -46,24 +50,21 @@ impl PositionEstimator {
     /// [`FilterError::Gain`] outside `(0, 1]`.
     pub fn new(gain: f64) -> Result<Self, FilterError> {
         if gain > 0.0 && gain <= 1.0 {
-            Ok(Self { gain, estimate: None, velocity: [0.0; 2] })
+            Ok(Self { gain, estimate: None, velocity: [0.0; 2], periods: 0 })
         } else {
             Err(FilterError::Gain(gain))
         }
     }
 
     /// The estimate after the position reading `z` and the intrinsic reading
-    /// `intrinsic` of `robot`; the first finite reading starts it.
+    /// `intrinsic` of `robot`; the first good frame starts it.
     pub fn update(&mut self, robot: &dyn Robot, z: [f64; 2], intrinsic: &[f64]) -> [f64; 2] {
-        let Some(velocity) =
-            robot.planar_velocity(intrinsic).filter(|v| v.iter().all(|c| c.is_finite()))
-        else {
+        self.periods = self.periods.saturating_add(1);
+        let velocity = robot.planar_velocity(intrinsic).filter(|v| v.iter().all(|c| c.is_finite()));
+        let (Some(velocity), true) = (velocity, z.iter().all(|c| c.is_finite())) else {
             return z;
         };
-        if !z.iter().all(|c| c.is_finite()) {
-            return z;
-        }
-        let dt = robot.control_period();
+        let dt = robot.control_period() * f64::from(self.periods);
         let next = match self.estimate {
             None => z,
             Some(e) => std::array::from_fn(|i| {
@@ -71,7 +72,7 @@ impl PositionEstimator {
                 predicted + self.gain * (z[i] - predicted)
             }),
         };
-        (self.estimate, self.velocity) = (Some(next), velocity);
+        (self.estimate, self.velocity, self.periods) = (Some(next), velocity, 0);
         next
     }
 }
@@ -90,8 +91,10 @@ mod tests {
         raw
     }
 
-    /// RMS error of the raw readings and of the estimate over a random drive.
-    fn errors(kind: RobotKind, gain: f64, sigma: f64) -> (f64, f64) {
+    /// RMS error of the raw readings and of the estimate over a random drive, the position
+    /// read with noise `sigma`, every other sensor with `sigma / 2.5`, and every `lose`-th
+    /// frame lost (read as NaN).
+    fn errors(kind: RobotKind, gain: f64, sigma: f64, lose: usize) -> (f64, f64) {
         let mut robot = make_robot(kind);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         robot.reset(&mut rng, [0.0, 0.0]);
@@ -105,30 +108,48 @@ mod tests {
             }
             robot.step(&action);
             let p = robot.position();
-            let z = [p[0] + noise.sample(&mut rng), p[1] + noise.sample(&mut rng)];
-            let e = est.update(robot.as_ref(), z, &intrinsic(robot.as_ref()));
-            if step >= 100 {
+            let mut z = [p[0] + noise.sample(&mut rng), p[1] + noise.sample(&mut rng)];
+            let mut obs = intrinsic(robot.as_ref());
+            obs.iter_mut().for_each(|x| *x += noise.sample(&mut rng) / 2.5);
+            if step % lose == lose - 1 {
+                z = [f64::NAN; 2];
+                obs.fill(f64::NAN);
+            }
+            let e = est.update(robot.as_ref(), z, &obs);
+            if step >= 100 && e[0].is_finite() {
                 raw2 += (z[0] - p[0]).powi(2) + (z[1] - p[1]).powi(2);
                 est2 += (e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2);
             }
         }
-        ((raw2 / 3800.0).sqrt(), (est2 / 3800.0).sqrt())
+        let n = 2.0 * (1900 - 1900 / lose) as f64;
+        ((raw2 / n).sqrt(), (est2 / n).sqrt())
     }
 
     #[test]
     fn odometry_follows_the_robot() {
         for kind in [RobotKind::Point, RobotKind::Car] {
-            let (_, clean) = errors(kind, 0.001, 0.0);
-            assert!(clean < 0.01, "{kind:?}: dead reckoning drifted {clean} m");
+            // 80 s of driving (the car's), nearly on the odometry alone: a wrong sign or axis
+            // would be off by metres; the car's tilt and wheel slip leave about a centimetre.
+            let (_, clean) = errors(kind, 0.001, 0.0, usize::MAX);
+            assert!(clean < 0.03, "{kind:?}: dead reckoning drifted {clean} m");
         }
     }
 
     #[test]
     fn the_estimate_is_closer_than_the_reading() {
         for kind in [RobotKind::Point, RobotKind::Car] {
-            let (raw, est) = errors(kind, 0.1, 0.05);
+            let (raw, est) = errors(kind, 0.1, 0.05, usize::MAX);
             assert!((raw - 0.05).abs() < 0.005, "{kind:?}: raw {raw}");
             assert!(est < 0.3 * raw, "{kind:?}: estimate {est} against raw {raw}");
+        }
+    }
+
+    #[test]
+    fn a_lost_frame_does_not_leave_the_estimate_behind() {
+        for kind in [RobotKind::Point, RobotKind::Car] {
+            let (_, every_frame) = errors(kind, 0.05, 0.0, usize::MAX);
+            let (_, lossy) = errors(kind, 0.05, 0.0, 3);
+            assert!(lossy < every_frame + 0.002, "{kind:?}: {lossy} with a third lost");
         }
     }
 
@@ -140,7 +161,10 @@ mod tests {
         assert_eq!(est.update(robot.as_ref(), [1.0, 2.0], &obs), [1.0, 2.0]);
         let before = est;
         assert!(est.update(robot.as_ref(), [f64::NAN, 0.0], &obs)[0].is_nan());
-        assert_eq!(est, before);
+        assert_eq!(
+            (est.estimate, est.velocity, est.periods),
+            (before.estimate, before.velocity, 1)
+        );
         let sweeping = make_robot(RobotKind::Sweeping);
         assert_eq!(est.update(sweeping.as_ref(), [5.0, 5.0], &[]), [5.0, 5.0]);
         assert!(PositionEstimator::new(0.0).is_err() && PositionEstimator::new(1.5).is_err());

@@ -262,6 +262,9 @@ fn eval(args: &EvalArgs) -> Result<()> {
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
+    if args.position_filter.is_some() && args.robot == RobotKind::Sweeping {
+        bail!("--position-filter: the sweeping robot has no odometry to filter its position with");
+    }
     let map = match &args.map {
         Some(path) => Some(Arc::new(load_map(path, args.robot)?)),
         None => None,

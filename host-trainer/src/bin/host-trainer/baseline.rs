@@ -42,7 +42,7 @@ pub(crate) struct BaselineArgs {
     /// The policy reads the position estimate of this gain in (0, 1], the reading fused
     /// with the odometry (point and car; `sim_harness::estimator`), as `sim-harness eval
     /// --position-filter` gives the monitor.
-    #[arg(long)]
+    #[arg(long, value_parser = gain, allow_negative_numbers = true)]
     position_filter: Option<f64>,
     /// Per-episode results.
     #[arg(long)]
@@ -60,6 +60,13 @@ fn non_negative(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v >= 0.0 && v.is_finite() => Ok(v),
         _ => Err(format!("{s:?} is not a finite non-negative number")),
+    }
+}
+
+fn gain(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 1.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a gain in (0, 1]")),
     }
 }
 
