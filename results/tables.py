@@ -49,12 +49,17 @@ PAPER_STEPS = {
 PAPER_T3 = {"sweeping": (99.67, 99.42), "point": (98.97, 96.77), "car": (97.06, 94.54)}
 # The rows of results/table3.csv that are the paper's comparison: the robot's training config
 # (for point, the settling one that ships), also at three times the steps (the car: 600 k and
-# 1 M), co-learned, and V post-learned on plain TD3. Each entry: label, robot, co-learn prefix, post-learn prefix.
+# 1 M), co-learned (also with V on the newest transitions, `lyap_window`), and V post-learned
+# on plain TD3, which the window does not touch. Each entry: label, robot, co-learn prefix, post-learn prefix.
 T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
            ("sweeping, 60 k steps", "sweeping", "colearn 60k seed", "plain TD3 60k seed"),
+           ("sweeping, 60 k steps, V on the newest 10 k", "sweeping", "colearn recent 60k seed", "plain TD3 60k seed"),
            ("point", "point", "colearn settling seed", "plain TD3 settling seed"),
+           ("point, V on the newest 50 k", "point", "colearn recent 200k seed", "plain TD3 settling seed"),
            ("point, 600 k steps", "point", "colearn settling 600k seed", "plain TD3 settling 600k seed"),
+           ("point, 600 k steps, V on the newest 50 k", "point", "colearn recent 600k seed", "plain TD3 settling 600k seed"),
            ("car, 600 k steps", "car", "colearn 600k seed", "plain TD3 600k seed"),
+           ("car, 600 k steps, V on the newest 50 k", "car", "colearn recent 600k seed", "plain TD3 600k seed"),
            ("car, 1 M steps (600 k resumed)", "car", "colearn 1M seed", "plain TD3 1M seed")]
 
 
@@ -188,7 +193,9 @@ def main():
     intro = ["# Table I: safety violation and reach rate", "",
              "Ours in bold, the paper's in brackets; 100 seeded episodes per cell (seeds 0-99, the",
              "same maps for every method). `noise`: the same episodes with sensor noise",
-             "(`results/tables.sh` states σ). CPO and H-CPO belong to another issue. Planner",
+             "(`results/tables.sh` states σ; point and car, every method, read the position",
+             "through the board's estimate, fused with their odometry: `results/point-shipped.md`).",
+             "CPO and H-CPO belong to another issue. Planner",
              "failures count as episodes that neither collide nor reach. Regenerate:",
              "`bash results/tables.sh` (runs) or `python3 results/tables.py` (tables only).", ""]
     sv_lines = header("## Safety violation (lower is better)")
