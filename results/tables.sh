@@ -39,6 +39,10 @@ lyapunov_csv() {
   if [[ $1 == sweeping ]]; then echo "results/sweeping-analytic-l$2$3.csv"; else echo "results/$1-shipped-l$2$3.csv"; fi
 }
 
+for run in ${RUNS:-}; do
+  [[ $run == clean || $run == noise ]] || { echo "RUNS: '$run' is neither clean nor noise" >&2; exit 2; }
+done
+
 for robot in "${robots[@]}"; do
   for level in 1 2 3; do
     for run in ${RUNS:-clean noise}; do
