@@ -2,8 +2,10 @@
 //! period, with the imperfections of real sensors and actuators.
 //!
 //! Each period the board samples the sensors (with optional noise,
-//! quantization and dropped frames), calls the monitor exactly as firmware
-//! would, saturates the action, and holds it on the actuators for one period.
+//! quantization and dropped frames), optionally fuses the position reading
+//! with the odometry ([`crate::estimator`]), calls the monitor exactly as
+//! firmware would, saturates the action, and holds it on the actuators for
+//! one period.
 //!
 //! Faults to inject, one at a time or together, all seeded by the board's
 //! seed: Gaussian noise on the position and on the other sensors, dropped
