@@ -164,3 +164,35 @@ fn a_position_filter_needs_odometry_and_a_gain_in_range() {
     assert_eq!(board(RobotKind::Point, 0.0), Err(FilterError::Gain(0.0)));
     assert_eq!(board(RobotKind::Point, 0.1), Ok(()));
 }
+
+/// Steps of a noisy point drive to a waypoint 1.5 m ahead on which the monitor alarmed, and
+/// the distance covered. The heading drawn by seed 2 lets a clean drive arrive without an
+/// alarm (seeds 0 and 4 start with a turn whose V rise holds the robot, noise or not).
+fn noisy_point_drive(position_filter: Option<f64>) -> (usize, f64) {
+    let path = sim_harness::shipped::default_bundle(RobotKind::Point);
+    let bundle = sim_harness::shipped::load(&path, RobotKind::Point, 2.0).unwrap();
+    let model = bundle.arrays.view();
+    let mut monitor = BoardMonitor::new(&model, search_config(RobotKind::Point)).unwrap();
+    // The checks of Table I's noisy cells.
+    monitor.set_checks(Checks { v_rise_bounds: 4.0, ..Checks::DEFAULT }).unwrap();
+    monitor.set_path(&[Point::new(0.0, 0.0), Point::new(1.5, 0.0)]).unwrap();
+    let mut robot = make_robot(RobotKind::Point);
+    robot.reset(&mut ChaCha8Rng::seed_from_u64(2), [0.0, 0.0]);
+    let hardware = Hardware {
+        position_noise: 0.05,
+        sensor_noise: 0.02,
+        position_filter,
+        ..Hardware::default()
+    };
+    let mut board = Board::new(robot, monitor, &[], hardware, 3).unwrap();
+    let alarmed = (0..300).filter(|_| !board.period().telemetry.alarms.is_empty()).count();
+    (alarmed, board.robot().position()[0])
+}
+
+#[test]
+fn the_monitor_reads_the_position_estimate() {
+    let (raw_alarms, raw_x) = noisy_point_drive(None);
+    let (alarms, x) = noisy_point_drive(Some(0.05));
+    assert!(alarms * 10 < raw_alarms, "{alarms} alarmed steps filtered, {raw_alarms} raw");
+    assert!(x > 1.4 && raw_x < 1.0, "the filtered drive reached x = {x}, the raw one {raw_x}");
+}
