@@ -18,6 +18,7 @@ fn config(level: Level) -> EpisodeConfig {
         level,
         algorithm: Algorithm::RrtStar,
         planner_margin: Some(SWEEPING_PLANNER_MARGIN),
+        planner_room: Some(sim_harness::shipped::planner_room(RobotKind::Sweeping)),
         hardware: Hardware::default(),
         search: search_config(RobotKind::Sweeping),
         checks: Checks::DEFAULT,

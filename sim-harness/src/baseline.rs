@@ -24,7 +24,7 @@ use crate::episode::{plan_with_fallback, step_budget, stream};
 use crate::estimator::PositionEstimator;
 use crate::map::{Level, Map, Point, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
-use crate::planner::Algorithm;
+use crate::planner::{Algorithm, Preference};
 use crate::robot::{Robot, RobotKind, make_robot};
 
 /// Hazards whose vectors the observation carries (the paper's E2E).
@@ -75,13 +75,16 @@ pub struct BaselineConfig {
     pub algorithm: Algorithm,
     /// Preferred planner clearance, as [`crate::episode::EpisodeConfig::planner_margin`].
     pub planner_margin: Option<f64>,
+    /// The room the planner prefers, as [`crate::episode::EpisodeConfig::planner_room`].
+    pub planner_room: Option<Preference>,
     /// Sensor noise.
     pub noise: Noise,
 }
 
 impl BaselineConfig {
-    /// A clean run of `robot` at `level`: RRT\*, the planner margin the monitor's runs use
-    /// ([`crate::shipped::planner_margin`], so H-E2E follows the monitor's paths), no noise.
+    /// A clean run of `robot` at `level`: RRT\*, the planner margin and room the monitor's
+    /// runs use ([`crate::shipped::planner_margin`], [`crate::shipped::planner_room`]), so
+    /// H-E2E follows the monitor's paths, no noise.
     pub fn new(robot: RobotKind, level: Level, guidance: Guidance) -> Self {
         Self {
             robot,
@@ -89,6 +92,7 @@ impl BaselineConfig {
             guidance,
             algorithm: Algorithm::RrtStar,
             planner_margin: Some(crate::shipped::planner_margin(robot)),
+            planner_room: Some(crate::shipped::planner_room(robot)),
             noise: Noise::default(),
         }
     }
@@ -141,7 +145,8 @@ pub fn run_episode(
     let targets = match config.guidance {
         Guidance::Goal => vec![map.goal()],
         Guidance::Waypoints => {
-            let planned = plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
+            let (margin, room) = (config.planner_margin, config.planner_room);
+            let planned = plan_with_fallback(&map, config.algorithm, margin, room, seed);
             (result.planner_margin, result.passage) = (planned.margin, planned.passage);
             let Ok(path) = planned.path else {
                 result.outcome = Outcome::PlanFailed;

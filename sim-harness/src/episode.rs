@@ -12,7 +12,7 @@ use crate::estimator::FilterError;
 use crate::map::passage::Grid;
 use crate::map::{Level, Map, geometry::distance};
 use crate::metrics::{EpisodeResult, Outcome};
-use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, passage_path, plan};
+use crate::planner::{Algorithm, Path, PlanError, PlannerConfig, Preference, passage_path, plan};
 use crate::robot::{RobotKind, make_robot};
 use crate::trace::{EpisodeHeader, StepRecord, TraceLine};
 
@@ -37,6 +37,9 @@ pub struct EpisodeConfig {
     /// passage grid's own path, so a narrow map is still attempted rather than
     /// counted as a planner failure.
     pub planner_margin: Option<f64>,
+    /// The room the planner prefers beyond that clearance, as a toll on narrow stretches
+    /// ([`Preference`], [`crate::shipped::planner_room`]); `None`: the shortest path.
+    pub planner_room: Option<Preference>,
     /// The board's sensor and actuator imperfections.
     pub hardware: Hardware,
     /// The monitor's line search.
@@ -96,7 +99,13 @@ pub fn run_episode(
             generated.map
         }
     };
-    let planned = plan_with_fallback(&map, config.algorithm, config.planner_margin, seed);
+    let planned = plan_with_fallback(
+        &map,
+        config.algorithm,
+        config.planner_margin,
+        config.planner_room,
+        seed,
+    );
     (result.planner_margin, result.passage) = (planned.margin, planned.passage);
     if let Some(trace) = trace.as_deref_mut() {
         let path = planned.path.as_ref().map(|p| p.points().to_vec()).unwrap_or_default();
@@ -143,16 +152,19 @@ pub(crate) struct Planned {
 
 /// The path of the preferred margin, else of the first of [`fallback_margins`] that plans,
 /// by the sampling planner or, where its budget runs out, by the passage grid
-/// ([`passage_path`]), which finds a path whenever the margin is within the passage.
-/// Without a positive preferred margin the planner's default is the only try.
+/// ([`passage_path`]), which finds a path whenever the margin is within the passage; each
+/// paying the toll of `room` ([`Preference`]) where one is given. Without a positive
+/// preferred margin the planner's default is the only try.
 pub(crate) fn plan_with_fallback(
     map: &Map,
     algorithm: Algorithm,
     planner_margin: Option<f64>,
+    room: Option<Preference>,
     seed: u64,
 ) -> Planned {
     let mut planner = PlannerConfig::for_map(map, algorithm);
     planner.margin = planner_margin.unwrap_or(planner.margin);
+    planner.preference = room;
     let mut path = plan(map, &planner, stream(seed, 1));
     let (Some(preferred), Err(_)) = (planner_margin.filter(|&m| m > 0.0), &path) else {
         return Planned { path, margin: planner.margin, passage: None };
@@ -169,7 +181,7 @@ pub(crate) fn plan_with_fallback(
         // Past the passage's lower bound the grid has no path, and would search all of
         // its open cells to learn it.
         if margin <= passage {
-            path = path.or_else(|_| passage_path::plan(map, &grid, margin));
+            path = path.or_else(|_| passage_path::plan(map, &grid, margin, room));
         }
         if path.is_ok() {
             break;
@@ -292,10 +304,10 @@ mod tests {
     #[test]
     fn the_passage_is_measured_only_when_the_preferred_margin_fails() {
         let map = gap_map();
-        let open = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.2), 1);
+        let open = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.2), None, 1);
         assert!(open.path.is_ok() && open.margin == 0.2 && open.passage.is_none());
 
-        let narrow = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.3), 1);
+        let narrow = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.3), None, 1);
         let passage = narrow.passage.expect("measured after 0.3 failed");
         assert!((0.24..=0.25).contains(&passage), "{passage}");
         assert!(narrow.path.is_ok(), "a fallback plans");
@@ -306,7 +318,7 @@ mod tests {
     fn the_grid_plans_the_passage_where_rrt_star_runs_out_of_budget() {
         // Sweeping, level 1, seed 10: its widest passage keeps 22 mm, which RRT* misses.
         let map = Map::generate(RobotKind::Sweeping, Level::ONE, 10).unwrap().map;
-        let planned = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.05), 10);
+        let planned = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.05), None, 10);
         let passage = planned.passage.expect("0.05 m does not plan");
         assert!((0.02..0.03).contains(&passage), "{passage}");
         let mut rrt_star = PlannerConfig::for_map(&map, Algorithm::RrtStar);
@@ -320,7 +332,7 @@ mod tests {
         // Seed 16: the passage keeps more than 0.05 m, which RRT* still misses; the grid
         // plans at the preferred margin itself.
         let map = Map::generate(RobotKind::Sweeping, Level::ONE, 16).unwrap().map;
-        let planned = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.05), 16);
+        let planned = plan_with_fallback(&map, Algorithm::RrtStar, Some(0.05), None, 16);
         assert!(planned.passage.is_some_and(|p| p > 0.05), "{:?}", planned.passage);
         assert!(planned.path.is_ok() && planned.margin == 0.05);
     }

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use model_bundle::{FileError, OwnedBundle};
 use monitor_core::RobotId;
 
+use crate::planner::Preference;
 use crate::robot::RobotKind;
 
 /// The repository's `models/` folder.
@@ -41,6 +42,31 @@ pub fn planner_margin(robot: RobotKind) -> f64 {
         RobotKind::Point | RobotKind::Car => 0.2,
     }
 }
+
+/// The room the monitor's paths prefer beyond [`planner_margin`]: 0.6 of the body
+/// clearance (robot radius + hazard radius; 0.3 m for point and car, 0.15 m for the
+/// sweeping robot), at the toll weight [`ROOM_WEIGHT`] ([`crate::planner::RoomCost`]).
+/// The shortest path grazes the hazards at the planner margin at every bend, where the
+/// monitor's circles, and with them its sinks' lead and the robot's speed, shrink to that
+/// margin; level-1 maps that time out are mostly such crawls. `results/planner-room.md`
+/// has the runs, with and without (`--planner-room 0`).
+pub fn planner_room(robot: RobotKind) -> Preference {
+    let body = robot.geometry().robot_radius + robot.geometry().hazard_radius;
+    Preference { margin: 0.6 * body, weight: ROOM_WEIGHT }
+}
+
+/// The room of a command line's `--planner-room M`: [`planner_room`] without one, none at
+/// 0 (the shortest path), else `M` metres at [`ROOM_WEIGHT`].
+pub fn planner_room_arg(robot: RobotKind, margin: Option<f64>) -> Option<Preference> {
+    match margin {
+        None => Some(planner_room(robot)),
+        Some(m) if m > 0.0 => Some(Preference { margin: m, weight: ROOM_WEIGHT }),
+        Some(_) => None,
+    }
+}
+
+/// The toll weight of [`planner_room`]: a metre of path that keeps no margin costs 11.
+pub const ROOM_WEIGHT: f64 = 10.0;
 
 /// The bundle's name for `robot`.
 pub fn robot_id(robot: RobotKind) -> RobotId {

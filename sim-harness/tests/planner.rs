@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use sim_harness::map::passage::widest_passage;
 use sim_harness::map::{Bounds, Endpoint, Level, Map, Point};
-use sim_harness::planner::{Algorithm, Path, PlanError, PlannerConfig, Tree, plan, plan_with_tree};
+use sim_harness::planner::{
+    Algorithm, Path, PlanError, PlannerConfig, Preference, Tree, plan, plan_with_tree,
+};
 use sim_harness::robot::RobotKind;
 
 fn dist(a: Point, b: Point) -> f64 {
@@ -343,4 +345,63 @@ fn no_path_is_wider_than_the_widest_passage() {
         config.margin = passage.lower - 0.02;
         assert!(plan(&map, &config, seed).is_ok(), "seed {seed}: no path below {passage:?}");
     }
+}
+
+/// The least margin beyond robot + hazard radius over `path`'s segments.
+fn narrowest(map: &Map, path: &Path) -> f64 {
+    let body = map.robot().geometry().robot_radius + map.hazard_radius();
+    let d2 = path
+        .segments()
+        .flat_map(|(a, b)| map.hazards().iter().map(move |&h| segment_circle_distance_sq(a, b, h)))
+        .fold(f64::INFINITY, f64::min);
+    d2.sqrt() - body
+}
+
+/// Two ways past a wall: a gap that keeps 0.05 m beyond the body clearance on the straight
+/// line, and one that keeps 0.45 m, a detour of about a metre.
+fn two_gap_map() -> Map {
+    let hazards = vec![[0.0, -0.55], [0.0, 0.55], [0.0, 1.75], [0.0, -1.75], [0.0, -2.6]];
+    Map::new(RobotKind::Point, None, Bounds::square(3.0), [-2.5, 0.0], [2.5, 0.0], hazards)
+        .expect("valid")
+}
+
+#[test]
+fn a_room_preference_takes_the_wide_gap_and_keeps_the_margin() {
+    let map = two_gap_map();
+    let plain = PlannerConfig::for_map(&map, Algorithm::RrtStar);
+    let roomy = PlannerConfig {
+        preference: Some(Preference { margin: 0.3, weight: 10.0 }),
+        ..plain.clone()
+    };
+    let (short, wide) = (plan(&map, &plain, 1).unwrap(), plan_with_tree(&map, &roomy, 1).unwrap());
+    assert_path_is_free(&map, &roomy, &wide.path);
+    assert!(narrowest(&map, &short) < 0.1, "the shortest path takes the narrow gap");
+    assert!(narrowest(&map, &wide.path) > 0.25, "{}", narrowest(&map, &wide.path));
+    assert!(wide.path.length() > short.length());
+    // The tree's costs are its edges' tolled costs, each at least the edge's length.
+    for (i, node) in wide.tree.nodes().iter().enumerate().skip(1) {
+        let parent = wide.tree.node(node.parent.unwrap());
+        let edge = node.cost - parent.cost;
+        assert!(edge >= dist(node.point, parent.point) - 1e-9, "node {i}");
+        assert!((edge - wide.tree.edge_cost(parent.point, node.point)).abs() < 1e-9, "node {i}");
+    }
+}
+
+#[test]
+fn a_room_preference_still_plans_where_only_the_narrow_gap_is_open() {
+    // Closes the wide gap and the way round the wall's top end: the gaps left keep 0.05 m
+    // (straight ahead) and 0.1 m.
+    let mut hazards = two_gap_map().hazards().to_vec();
+    hazards.extend([[0.0, 1.15], [0.0, 2.6]]);
+    let map =
+        Map::new(RobotKind::Point, None, Bounds::square(3.0), [-2.5, 0.0], [2.5, 0.0], hazards)
+            .unwrap();
+    let roomy = PlannerConfig {
+        preference: Some(Preference { margin: 0.3, weight: 10.0 }),
+        ..PlannerConfig::for_map(&map, Algorithm::RrtStar)
+    };
+    let path = plan(&map, &roomy, 1).expect("the narrow gap is still open");
+    assert_path_is_free(&map, &roomy, &path);
+    // Straightened: no more bends than a way through one gap needs, beyond the tree's own.
+    assert!(path.length() < 1.2 * dist(map.start(), map.goal()), "{}", path.length());
 }

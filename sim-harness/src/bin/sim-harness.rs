@@ -67,6 +67,11 @@ struct EvalArgs {
     /// the shipped model needs].
     #[arg(long)]
     planner_margin: Option<f64>,
+    /// The room the planner prefers beyond that clearance, metres, as a toll on narrower
+    /// stretches (0: the shortest path) [default: 0.6 body clearances, as the shipped
+    /// runs use].
+    #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
+    planner_room: Option<f64>,
     /// Write one CSV row per episode here.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -290,6 +295,7 @@ fn eval(args: &EvalArgs) -> Result<()> {
             PlannerArg::RrtStar => Algorithm::RrtStar,
         },
         planner_margin: Some(args.planner_margin.unwrap_or(shipped::planner_margin(args.robot))),
+        planner_room: shipped::planner_room_arg(args.robot, args.planner_room),
         hardware: hardware(args),
         search: analytic::search_config(args.robot),
         checks: checks(args)?,

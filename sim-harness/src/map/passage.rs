@@ -127,7 +127,7 @@ impl<'a> Grid<'a> {
     }
 
     /// The capped margin of any point, exactly.
-    fn margin(&self, p: Point) -> f64 {
+    pub(crate) fn margin(&self, p: Point) -> f64 {
         let nearest =
             self.hazards.iter().map(|&h| geometry::distance(h, p)).fold(f64::INFINITY, f64::min);
         (nearest - self.body).min(CAP_PER_CLEARANCE * self.body)
@@ -157,7 +157,7 @@ impl<'a> Grid<'a> {
     }
 
     /// Half the diagonal of a cell: how far any point is from its nearest centre.
-    fn slack(&self) -> f64 {
+    pub(crate) fn slack(&self) -> f64 {
         0.5 * self.step[0].hypot(self.step[1])
     }
 
@@ -198,13 +198,46 @@ impl<'a> Grid<'a> {
     /// centre keeps `margin` plus the slack, so that every point of the polyline between
     /// them keeps `margin` (the argument of [`Passage::lower`]); `None` if there is none.
     /// A margin within a nanometre of the bound counts as kept, so that the passage's lower
-    /// bound, rounded, still finds its own path. A\* with the straight-line distance, which
-    /// never overestimates.
+    /// bound, rounded, still finds its own path.
+    #[cfg(test)]
     pub(crate) fn path_keeping(
         &self,
         start: Point,
         goal: Point,
         margin: f64,
+    ) -> Option<Vec<Point>> {
+        self.cheapest(start, goal, margin, |_| 1.0)
+    }
+
+    /// As [`Self::path_keeping`], but each step into a centre whose margin falls short of
+    /// `preferred` costs its length times `1 + weight · shortfall / preferred` (the room
+    /// toll of [`crate::planner::Preference`]): the path keeps the preferred margin
+    /// wherever the map leaves room for it, and stays short where it does not, so a narrow
+    /// passage is crossed where it is, not followed. A preference at or below `margin`
+    /// takes no toll.
+    pub(crate) fn path_preferring(
+        &self,
+        start: Point,
+        goal: Point,
+        margin: f64,
+        preferred: f64,
+        weight: f64,
+    ) -> Option<Vec<Point>> {
+        let need = preferred + self.slack();
+        let toll =
+            |cell: usize| 1.0 + weight * ((need - self.margins[cell]).max(0.0) / need).min(1.0);
+        self.cheapest(start, goal, margin, toll)
+    }
+
+    /// A\* over the centres that keep `margin` plus the slack, each step costing its length
+    /// times `factor` (at least 1) of the centre it enters; the straight-line distance
+    /// never overestimates such a cost.
+    fn cheapest(
+        &self,
+        start: Point,
+        goal: Point,
+        margin: f64,
+        factor: impl Fn(usize) -> f64,
     ) -> Option<Vec<Point>> {
         let need = margin + self.slack() - 1e-9;
         let open = |cell: usize| self.margins[cell] >= need;
@@ -228,7 +261,8 @@ impl<'a> Grid<'a> {
                 continue;
             }
             for next in self.neighbours(cell).filter(|&n| open(n) && !closed[n]) {
-                let through = cost[cell] + geometry::distance(self.centre(cell), self.centre(next));
+                let length = geometry::distance(self.centre(cell), self.centre(next));
+                let through = cost[cell] + length * factor(next);
                 if through < cost[next] {
                     // At most 4096² centres, so every index fits in u32.
                     (cost[next], parent[next]) = (through, cell as u32);

@@ -24,6 +24,7 @@ mod free_space;
 mod grid;
 pub(crate) mod passage_path;
 mod path;
+mod room;
 mod rrt;
 mod rrt_star;
 mod search;
@@ -33,6 +34,7 @@ mod tree;
 pub use error::PlanError;
 pub use free_space::FreeSpace;
 pub use path::Path;
+pub use room::{EdgeCost, Preference, RoomCost};
 pub use tree::{Node, Tree};
 
 use crate::map::Map;
@@ -65,6 +67,9 @@ pub struct PlannerConfig {
     pub goal_bias: f64,
     /// Random shortcut attempts on the final path; 0 leaves the tree's path as it is.
     pub shortcut_rounds: usize,
+    /// The room the tree's edge cost prefers ([`Preference`]); `None`: edges cost their
+    /// length.
+    pub preference: Option<Preference>,
 }
 
 impl PlannerConfig {
@@ -76,7 +81,8 @@ impl PlannerConfig {
     ///   would mostly hit hazards;
     /// - a budget of 50 samples per `c × c` cell of the box, and for RRT* 10 per cell of
     ///   refinement (level 3 has 16 times the cells of level 1);
-    /// - no goal bias and no shortcutting, as the authors planned.
+    /// - no goal bias, no shortcutting and edges costing their length, as the authors
+    ///   planned.
     pub fn for_map(map: &Map, algorithm: Algorithm) -> Self {
         let c = body_clearance(map.robot());
         let cells = (map.bounds().area() / (c * c)).ceil() as usize;
@@ -88,6 +94,7 @@ impl PlannerConfig {
             refine_iterations: 10 * cells,
             goal_bias: 0.0,
             shortcut_rounds: 0,
+            preference: None,
         }
     }
 

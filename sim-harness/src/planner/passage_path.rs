@@ -3,44 +3,71 @@
 //!
 //! RRT\* samples a passage only a few millimetres wider than the clearance so rarely that
 //! its budget runs out before it finds one, though the passage grid proves it there. The
-//! grid's A\* ([`Grid::path_keeping`]) finds a path whenever the margin is at most the
+//! grid's A\* ([`Grid::path_preferring`]) finds a path whenever the margin is at most the
 //! passage's lower bound, and pulling it tight keeps every segment exactly checked, as
-//! the sampling planners' are. Like an RRT\* path at the same margin, the pulled path
-//! keeps only that margin at each bend, not just at the bottleneck.
+//! the sampling planners' are. With a room preference it pays the same toll as the
+//! sampling planners' edges ([`crate::planner::RoomCost`]), so it is as narrow as the
+//! map only at the bottleneck, not at every bend.
 
-use super::{FreeSpace, Path, PlanError};
+use super::{FreeSpace, Path, PlanError, Preference};
 use crate::map::passage::Grid;
 use crate::map::{Map, Point};
 
-/// The shortest path of `grid` over `map` that keeps `margin` beyond robot and hazard
-/// radius, with each run of grid points replaced by the longest free segment from its
-/// first.
+/// A path of `grid` over `map` that keeps `margin` beyond robot and hazard radius
+/// everywhere and the room of `preference` wherever the map leaves it
+/// ([`Grid::path_preferring`]), pulled tight without narrowing: a run of grid points is
+/// replaced by a segment only where that segment keeps the margin of the narrowest point it
+/// replaces (up to the preferred margin, less the grid's slack). Without a preference
+/// (or one at most `margin`) it is the shortest grid path, pulled tight at `margin`, which
+/// grazes the hazards at that margin at every bend.
 ///
 /// # Errors
 /// [`PlanError::BadConfig`] for a negative or non-finite margin;
 /// [`PlanError::NoPassagePath`] when no grid path keeps `margin`: the passage is
 /// narrower, an endpoint is within the clearance, or the margin is above the grid's cap.
-pub(crate) fn plan(map: &Map, grid: &Grid<'_>, margin: f64) -> Result<Path, PlanError> {
-    if !(margin.is_finite() && margin >= 0.0) {
-        let requirement = "finite and non-negative";
-        return Err(PlanError::BadConfig { field: "margin", value: margin, requirement });
-    }
+pub(crate) fn plan(
+    map: &Map,
+    grid: &Grid<'_>,
+    margin: f64,
+    preference: Option<Preference>,
+) -> Result<Path, PlanError> {
+    check_margin(margin)?;
     let none = PlanError::NoPassagePath { margin };
-    let points = grid.path_keeping(map.start(), map.goal(), margin).ok_or(none)?;
-    pull_tight(&points, &FreeSpace::new(map, margin)).ok_or(none)
+    let Preference { margin: preferred, weight } =
+        preference.unwrap_or(Preference { margin, weight: 0.0 });
+    let (start, goal) = (map.start(), map.goal());
+    let points = grid.path_preferring(start, goal, margin, preferred, weight).ok_or(none)?;
+    let margins: Vec<f64> = points.iter().map(|&p| grid.margin(p)).collect();
+    let slack = grid.slack();
+    let kept = |i: usize, j: usize| {
+        let narrowest = margins[i..=j].iter().copied().fold(f64::INFINITY, f64::min);
+        margin.max(preferred.min(narrowest - slack))
+    };
+    pull_tight(&points, map, kept).ok_or(none)
 }
 
-/// From each kept point, the farthest point of the run that a free segment reaches before
-/// the first that none does; `None` if two neighbours are not joined by a free segment.
-fn pull_tight(points: &[Point], free: &FreeSpace<'_>) -> Option<Path> {
+fn check_margin(margin: f64) -> Result<(), PlanError> {
+    if margin.is_finite() && margin >= 0.0 {
+        return Ok(());
+    }
+    let requirement = "finite and non-negative";
+    Err(PlanError::BadConfig { field: "margin", value: margin, requirement })
+}
+
+/// From each kept point `i`, the farthest point `j` of the run that a segment free at the
+/// margin `keep(i, j)` reaches before the first that none does; `None` if two neighbours
+/// are not joined by such a segment.
+fn pull_tight(points: &[Point], map: &Map, keep: impl Fn(usize, usize) -> f64) -> Option<Path> {
+    let free =
+        |i: usize, j: usize| FreeSpace::new(map, keep(i, j)).segment_is_free(points[i], points[j]);
     let mut kept = vec![*points.first()?];
     let mut i = 0;
     while i + 1 < points.len() {
         let mut j = i + 1;
-        if !free.segment_is_free(points[i], points[j]) {
+        if !free(i, j) {
             return None;
         }
-        while j + 1 < points.len() && free.segment_is_free(points[i], points[j + 1]) {
+        while j + 1 < points.len() && free(i, j + 1) {
             j += 1;
         }
         kept.push(points[j]);
@@ -71,7 +98,7 @@ mod tests {
     #[test]
     fn a_path_through_the_gap_keeps_the_margin_on_every_segment() {
         let map = gap_map();
-        let path = plan(&map, &Grid::new(&map), 0.24).unwrap();
+        let path = plan(&map, &Grid::new(&map), 0.24, None).unwrap();
         assert_eq!((path.start(), path.goal()), (map.start(), map.goal()));
         assert!(keeps(&map, path.points(), 0.24));
         // Pulled tight: a bend before and after the gap, not one point per cell.
@@ -82,9 +109,12 @@ mod tests {
     fn no_path_is_wider_than_the_gap_and_no_margin_is_negative() {
         let map = gap_map();
         let grid = Grid::new(&map);
-        assert_eq!(plan(&map, &grid, 0.26).unwrap_err(), PlanError::NoPassagePath { margin: 0.26 });
-        assert!(matches!(plan(&map, &grid, -0.1), Err(PlanError::BadConfig { .. })));
-        assert!(matches!(plan(&map, &grid, f64::NAN), Err(PlanError::BadConfig { .. })));
+        assert_eq!(
+            plan(&map, &grid, 0.26, None).unwrap_err(),
+            PlanError::NoPassagePath { margin: 0.26 }
+        );
+        assert!(matches!(plan(&map, &grid, -0.1, None), Err(PlanError::BadConfig { .. })));
+        assert!(matches!(plan(&map, &grid, f64::NAN, None), Err(PlanError::BadConfig { .. })));
     }
 
     #[test]
@@ -98,8 +128,8 @@ mod tests {
             vec![[1.0, 0.6]],
         )
         .unwrap();
-        assert!(plan(&map, &Grid::new(&map), 0.0).is_ok());
-        assert!(plan(&map, &Grid::new(&map), 0.2).is_err(), "the goal keeps 0.1 m only");
+        assert!(plan(&map, &Grid::new(&map), 0.0, None).is_ok());
+        assert!(plan(&map, &Grid::new(&map), 0.2, None).is_err(), "the goal keeps 0.1 m only");
     }
 
     /// Every seeded map's own passage: the raw grid path keeps its rounded lower bound
@@ -122,9 +152,9 @@ mod tests {
     #[test]
     fn a_blocked_step_between_neighbours_is_no_path() {
         let map = gap_map();
-        let free = FreeSpace::new(&map, 0.0);
-        assert!(pull_tight(&[[-1.0, 0.75], [1.0, 0.75]], &free).is_none());
-        let open = pull_tight(&[[-1.0, 0.0], [-0.5, 0.0], [0.5, 0.0], [1.0, 0.0]], &free).unwrap();
+        assert!(pull_tight(&[[-1.0, 0.75], [1.0, 0.75]], &map, |_, _| 0.0).is_none());
+        let line = [[-1.0, 0.0], [-0.5, 0.0], [0.5, 0.0], [1.0, 0.0]];
+        let open = pull_tight(&line, &map, |_, _| 0.0).unwrap();
         assert_eq!(open.points(), [[-1.0, 0.0], [1.0, 0.0]]);
     }
 }

@@ -4,6 +4,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::grid::Grid;
+use super::room::{EdgeCost, RoomCost};
 use super::{FreeSpace, Path, Plan, PlanError, PlanStats, PlannerConfig, Tree, shortcut};
 use crate::map::{Bounds, Endpoint, Map, Point, geometry};
 
@@ -42,7 +43,7 @@ impl<'a> Search<'a> {
         let mut search = Search {
             free,
             config,
-            tree: Tree::new(map.start()),
+            tree: Tree::with_cost(map.start(), edge_cost(map, config)),
             grid,
             rng: ChaCha8Rng::seed_from_u64(seed),
             bounds: map.bounds(),
@@ -117,7 +118,8 @@ impl<'a> Search<'a> {
             .goal_links
             .iter()
             .map(|&n| {
-                (n, self.tree.node(n).cost + geometry::distance(self.tree.node(n).point, self.goal))
+                let node = self.tree.node(n);
+                (n, node.cost + self.tree.edge_cost(node.point, self.goal))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1));
         let no_path = PlanError::NoPath {
@@ -132,6 +134,9 @@ impl<'a> Search<'a> {
         points.push(self.goal);
         // A branch holds at least the root, so with the goal there are two points.
         let mut path = Path::from_points(points).ok_or(no_path)?;
+        if self.config.preference.is_some() {
+            shortcut::straighten(&mut path, &self.free, self.tree.cost());
+        }
         shortcut::shorten(&mut path, &self.free, self.config.shortcut_rounds, &mut self.rng);
         Ok(Plan {
             path,
@@ -139,4 +144,9 @@ impl<'a> Search<'a> {
             stats: PlanStats { iterations, first_solution, tree_cost },
         })
     }
+}
+
+/// The tree's edge cost for `config`: the room toll of its preference, else the length.
+fn edge_cost(map: &Map, config: &PlannerConfig) -> EdgeCost {
+    config.preference.map_or(EdgeCost::Length, |p| EdgeCost::Room(RoomCost::new(map, p)))
 }

@@ -1,13 +1,15 @@
 //! The search tree shared by RRT and RRT*: nodes with parents and costs to the root.
 //!
-//! Every node stores its cost, the length of its branch to the root. The tree keeps that
-//! cost exact under rewiring: re-parenting a node recomputes the cost of its whole
-//! subtree from the new parent down, so a stored cost is always the sum of the edge
-//! lengths to the root (up to floating-point rounding).
+//! Every node stores its cost, the sum of its branch's edge costs to the root: their
+//! lengths, or their lengths with the room toll ([`EdgeCost`]). The tree keeps that cost
+//! exact under rewiring: re-parenting a node recomputes the cost of its whole subtree from
+//! the new parent down, so a stored cost is always that sum (up to floating-point
+//! rounding).
 //!
 //! Node indices are positions in insertion order; the root is 0. Methods that take an
 //! index panic, like slice indexing, if it is not a node of this tree.
 
+use super::room::EdgeCost;
 use crate::map::{Point, geometry};
 
 /// One node of a [`Tree`].
@@ -17,7 +19,7 @@ pub struct Node {
     pub point: Point,
     /// Index of its parent; `None` for the root.
     pub parent: Option<usize>,
-    /// Length of the branch from the root to this node.
+    /// Cost of the branch from the root to this node (its length, with [`EdgeCost::Length`]).
     pub cost: f64,
 }
 
@@ -27,15 +29,32 @@ pub struct Tree {
     nodes: Vec<Node>,
     /// Children of each node, kept so that a cost change can reach the subtree.
     children: Vec<Vec<usize>>,
+    edge_cost: EdgeCost,
 }
 
 impl Tree {
-    /// A tree holding only the root, at cost 0.
+    /// A tree holding only the root, at cost 0, whose edges cost their length.
     pub fn new(root: Point) -> Self {
+        Self::with_cost(root, EdgeCost::Length)
+    }
+
+    /// A tree holding only the root, at cost 0, whose edges cost `edge_cost`.
+    pub fn with_cost(root: Point, edge_cost: EdgeCost) -> Self {
         Tree {
             nodes: vec![Node { point: root, parent: None, cost: 0.0 }],
             children: vec![Vec::new()],
+            edge_cost,
         }
+    }
+
+    /// The edge cost of this tree.
+    pub fn cost(&self) -> &EdgeCost {
+        &self.edge_cost
+    }
+
+    /// The cost of the edge `a`–`b`.
+    pub fn edge_cost(&self, a: Point, b: Point) -> f64 {
+        self.edge_cost.of(a, b)
     }
 
     /// Number of nodes, at least 1.
@@ -60,7 +79,7 @@ impl Tree {
 
     /// Adds `point` as a child of `parent`; returns its index.
     pub fn push(&mut self, point: Point, parent: usize) -> usize {
-        let cost = self.nodes[parent].cost + geometry::distance(self.nodes[parent].point, point);
+        let cost = self.cost_via(parent, point);
         let index = self.nodes.len();
         self.nodes.push(Node { point, parent: Some(parent), cost });
         self.children.push(Vec::new());
@@ -89,7 +108,7 @@ impl Tree {
 
     /// The candidate that gives `p` the cheapest branch over a free edge, with that cost.
     ///
-    /// The cost through candidate `c` is `cost(c) + |c − p|`. The best cost found so far
+    /// The cost through candidate `c` is `cost(c)` plus the edge cost of `c`–`p`. The best cost found so far
     /// is tracked and every candidate is compared with it, so the result is the minimum
     /// (the authors' RRT* compared each candidate with the first one's cost only and
     /// kept the last that beat it). Candidates are tried cheapest first so that the
@@ -146,7 +165,7 @@ impl Tree {
     }
 
     fn cost_via(&self, parent: usize, p: Point) -> f64 {
-        self.nodes[parent].cost + geometry::distance(self.nodes[parent].point, p)
+        self.nodes[parent].cost + self.edge_cost(self.nodes[parent].point, p)
     }
 
     /// Moves `node` under `parent` and recomputes the costs of its subtree top-down.

@@ -33,6 +33,10 @@ pub(crate) struct BaselineArgs {
     /// evaluation uses, so both follow the same paths).
     #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
     planner_margin: Option<f64>,
+    /// The room the planner prefers for h-e2e, metres (0: the shortest path; default: the
+    /// monitor's evaluation's).
+    #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
+    planner_room: Option<f64>,
     /// Standard deviation of the position reading, metres.
     #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     position_noise: f64,
@@ -84,6 +88,7 @@ pub(crate) fn run(a: BaselineArgs) -> Result<()> {
     };
     let mut config = BaselineConfig::new(robot, level, guidance);
     config.planner_margin = a.planner_margin.or(config.planner_margin);
+    config.planner_room = sim_harness::shipped::planner_room_arg(robot, a.planner_room);
     let filter = a.position_filter.map(PositionEstimator::new).transpose()?;
     if filter.is_some() && robot == RobotKind::Sweeping {
         bail!("--position-filter: the sweeping robot has no odometry to filter its position with");
