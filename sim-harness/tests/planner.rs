@@ -402,6 +402,5 @@ fn a_room_preference_still_plans_where_only_the_narrow_gap_is_open() {
     };
     let path = plan(&map, &roomy, 1).expect("the narrow gap is still open");
     assert_path_is_free(&map, &roomy, &path);
-    // Straightened: no more bends than a way through one gap needs, beyond the tree's own.
-    assert!(path.length() < 1.2 * dist(map.start(), map.goal()), "{}", path.length());
+    assert!(path.length() < 1.5 * dist(map.start(), map.goal()), "{}", path.length());
 }

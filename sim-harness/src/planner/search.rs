@@ -134,9 +134,6 @@ impl<'a> Search<'a> {
         points.push(self.goal);
         // A branch holds at least the root, so with the goal there are two points.
         let mut path = Path::from_points(points).ok_or(no_path)?;
-        if self.config.preference.is_some() {
-            shortcut::straighten(&mut path, &self.free, self.tree.cost());
-        }
         shortcut::shorten(&mut path, &self.free, self.config.shortcut_rounds, &mut self.rng);
         Ok(Plan {
             path,

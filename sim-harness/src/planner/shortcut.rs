@@ -1,10 +1,8 @@
-//! Shortcutting: replace a stretch of the path by a straight free segment, at random
-//! (seeded) or, for a path that pays a room toll, in order and only where the toll allows.
+//! Seeded shortcutting: replace a stretch of the path by a straight free segment.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::room::EdgeCost;
 use super::{FreeSpace, Path};
 
 /// Tries `rounds` random shortcuts on `path`, each between two points at least two apart;
@@ -21,35 +19,5 @@ pub(super) fn shorten(path: &mut Path, free: &FreeSpace<'_>, rounds: usize, rng:
         if free.segment_is_free(path.points()[i], path.points()[j]) {
             path.cut(i, j);
         }
-    }
-}
-
-/// From each kept point, the farthest later point joined to it by a free segment that costs
-/// no more than the stretch of path it replaces, by `cost`. With the room toll this
-/// straightens the zigzags a sampled tree leaves without cutting into narrower space than
-/// the path already crossed there; the path's cost never rises. Deterministic: it draws no
-/// random number.
-pub(super) fn straighten(path: &mut Path, free: &FreeSpace<'_>, cost: &EdgeCost) {
-    let points = path.points();
-    let mut along = vec![0.0];
-    for (a, b) in path.segments() {
-        along.push(along[along.len() - 1] + cost.of(a, b));
-    }
-    let mut kept = vec![0];
-    let mut i = 0;
-    while i + 1 < points.len() {
-        // The next point always qualifies: its segment is the path's own.
-        let j = (i + 2..points.len())
-            .rev()
-            .find(|&j| {
-                cost.of(points[i], points[j]) <= along[j] - along[i]
-                    && free.segment_is_free(points[i], points[j])
-            })
-            .unwrap_or(i + 1);
-        kept.push(j);
-        i = j;
-    }
-    for w in kept.windows(2).rev() {
-        path.cut(w[0], w[1]);
     }
 }

@@ -47,11 +47,6 @@ impl Tree {
         }
     }
 
-    /// The edge cost of this tree.
-    pub fn cost(&self) -> &EdgeCost {
-        &self.edge_cost
-    }
-
     /// The cost of the edge `a`–`b`.
     pub fn edge_cost(&self, a: Point, b: Point) -> f64 {
         self.edge_cost.of(a, b)
