@@ -63,7 +63,8 @@ faults() {
 cell() {
   local robot=$1 level=$2 flags=$3 row
   # shellcheck disable=SC2086
-  row="$("$bin" eval --robot "$robot" --level "$level" --episodes 100 --seed 0 $flags 2>/dev/null | tail -n 1)"
+  # The shortest paths, as when these cells were measured (results/faults.md).
+  row="$("$bin" eval --robot "$robot" --level "$level" --episodes 100 --seed 0 --planner-room 0 $flags 2>/dev/null | tail -n 1)"
   # | robot | level | episodes | seed | sv | reach | steps | timeouts | plan | map | hold | faults | wall | holds | V | circle | frozen | alarmed | alarmed coll |
   IFS='|' read -r _ _ _ _ _ sv reach steps timeouts plan _ hold nfaults wall holds va ca fa ae ac _ <<< "$row"
   local f fields=""
