@@ -132,3 +132,19 @@ pub fn load(path: &Path, robot: RobotKind, half_extent: f64) -> Result<OwnedBund
     }
     Ok(bundle)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_room_scales_with_the_body_and_the_argument_overrides_it() {
+        let point = planner_room(RobotKind::Point);
+        assert!((point.margin - 0.3).abs() < 1e-12 && point.weight == ROOM_WEIGHT);
+        assert!((planner_room(RobotKind::Sweeping).margin - 0.15).abs() < 1e-12);
+        assert_eq!(planner_room_arg(RobotKind::Car, None), Some(planner_room(RobotKind::Car)));
+        assert_eq!(planner_room_arg(RobotKind::Car, Some(0.0)), None);
+        let asked = planner_room_arg(RobotKind::Car, Some(0.4)).unwrap();
+        assert_eq!((asked.margin, asked.weight), (0.4, ROOM_WEIGHT));
+    }
+}

@@ -53,6 +53,8 @@ fn bad_fault_values_fail_clearly() {
         (&["--frozen-steps", "-1"], "--frozen-steps"),
         (&["--safety-margin", "-0.1"], "finite and non-negative"),
         (&["--safety-margin", "inf"], "finite and non-negative"),
+        (&["--planner-room", "-0.3"], "finite and non-negative"),
+        (&["--planner-room", "NaN"], "NaN is not allowed"),
     ];
     for (flags, message) in cases {
         let mut args = vec!["eval", "--robot", "sweeping", "--episodes", "1"];
