@@ -43,9 +43,9 @@ pub fn planner_margin(robot: RobotKind) -> f64 {
     }
 }
 
-/// The room the monitor's paths prefer beyond [`planner_margin`]: 0.6 of the body
-/// clearance (robot radius + hazard radius; 0.3 m for point and car, 0.15 m for the
-/// sweeping robot), at the toll weight [`ROOM_WEIGHT`] ([`crate::planner::RoomCost`]).
+/// The room the monitor's paths prefer beyond [`planner_margin`]: a margin of 0.6 body
+/// clearances (the body clearance is robot radius + hazard radius, so the margin is 0.3 m
+/// for point and car and 0.15 m for the sweeping robot), at the toll weight [`ROOM_WEIGHT`] ([`crate::planner::RoomCost`]).
 /// The shortest path grazes the hazards at the planner margin at every bend, where the
 /// monitor's circles, and with them its sinks' lead and the robot's speed, shrink to that
 /// margin; level-1 maps that time out are mostly such crawls. `results/planner-room.md`

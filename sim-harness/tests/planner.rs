@@ -404,3 +404,22 @@ fn a_room_preference_still_plans_where_only_the_narrow_gap_is_open() {
     assert_path_is_free(&map, &roomy, &path);
     assert!(path.length() < 1.5 * dist(map.start(), map.goal()), "{}", path.length());
 }
+
+#[test]
+fn a_bad_room_preference_is_a_config_error() {
+    let map = two_gap_map();
+    for preference in [
+        Preference { margin: f64::NAN, weight: 10.0 },
+        Preference { margin: 0.3, weight: -0.5 },
+        Preference { margin: 0.3, weight: f64::INFINITY },
+    ] {
+        let config = PlannerConfig {
+            preference: Some(preference),
+            ..PlannerConfig::for_map(&map, Algorithm::RrtStar)
+        };
+        assert!(
+            matches!(plan(&map, &config, 1), Err(PlanError::BadConfig { .. })),
+            "{preference:?}"
+        );
+    }
+}

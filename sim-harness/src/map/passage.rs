@@ -209,9 +209,10 @@ impl<'a> Grid<'a> {
         self.cheapest(start, goal, margin, |_| 1.0)
     }
 
-    /// As [`Self::path_keeping`], but each step into a centre whose margin falls short of
-    /// `preferred` costs its length times `1 + weight · shortfall / preferred` (the room
-    /// toll of [`crate::planner::Preference`]): the path keeps the preferred margin
+    /// The cheapest path of centres that keep `margin` (as `path_keeping` does), where each
+    /// step into a centre whose margin falls short of `preferred` plus the slack costs its
+    /// length times `1 + weight · shortfall / (preferred + slack)`, at most `1 + weight`
+    /// (the room toll of [`crate::planner::Preference`], per centre): the path keeps the preferred margin
     /// wherever the map leaves room for it, and stays short where it does not, so a narrow
     /// passage is crossed where it is, not followed. A preference at or below `margin`
     /// takes no toll.

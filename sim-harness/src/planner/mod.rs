@@ -116,6 +116,9 @@ impl PlannerConfig {
         if !(0.0..=1.0).contains(&self.goal_bias) {
             return bad("goal_bias", self.goal_bias, "a probability in [0, 1]");
         }
+        if let Some(p) = self.preference {
+            p.check()?;
+        }
         Ok(())
     }
 }
@@ -138,7 +141,8 @@ pub struct PlanStats {
     pub iterations: usize,
     /// The iteration at which a node first linked to the goal (0: the start did).
     pub first_solution: usize,
-    /// Length of the tree's path, before shortcutting.
+    /// Cost of the tree's path, before shortcutting: its length, or its length with the
+    /// room toll of [`PlannerConfig::preference`].
     pub tree_cost: f64,
 }
 

@@ -1,13 +1,14 @@
-//! The planner of last resort for a narrow map: the shortest path of the passage grid
+//! The planner of last resort for a narrow map: the cheapest path of the passage grid
 //! ([`crate::map::passage`]) that keeps a margin, pulled tight.
 //!
 //! RRT\* samples a passage only a few millimetres wider than the clearance so rarely that
 //! its budget runs out before it finds one, though the passage grid proves it there. The
 //! grid's A\* ([`Grid::path_preferring`]) finds a path whenever the margin is at most the
 //! passage's lower bound, and pulling it tight keeps every segment exactly checked, as
-//! the sampling planners' are. With a room preference it pays the same toll as the
-//! sampling planners' edges ([`crate::planner::RoomCost`]), so it is as narrow as the
-//! map only at the bottleneck, not at every bend.
+//! the sampling planners' are. With a room preference each grid step pays a toll like
+//! the sampling planners' edges ([`crate::planner::RoomCost`]), per centre entered, so the
+//! grid path keeps the preferred margin wherever the map has it; pulling tight then holds
+//! each segment to the narrowest margin of the grid points it replaces.
 
 use super::{FreeSpace, Path, PlanError, Preference};
 use crate::map::passage::Grid;
@@ -22,7 +23,8 @@ use crate::map::{Map, Point};
 /// grazes the hazards at that margin at every bend.
 ///
 /// # Errors
-/// [`PlanError::BadConfig`] for a negative or non-finite margin;
+/// [`PlanError::BadConfig`] for a negative or non-finite margin or a bad preference
+/// ([`Preference::check`]);
 /// [`PlanError::NoPassagePath`] when no grid path keeps `margin`: the passage is
 /// narrower, an endpoint is within the clearance, or the margin is above the grid's cap.
 pub(crate) fn plan(
@@ -32,6 +34,9 @@ pub(crate) fn plan(
     preference: Option<Preference>,
 ) -> Result<Path, PlanError> {
     check_margin(margin)?;
+    if let Some(p) = preference {
+        p.check()?;
+    }
     let none = PlanError::NoPassagePath { margin };
     let Preference { margin: preferred, weight } =
         preference.unwrap_or(Preference { margin, weight: 0.0 });
@@ -103,6 +108,19 @@ mod tests {
         assert!(keeps(&map, path.points(), 0.24));
         // Pulled tight: a bend before and after the gap, not one point per cell.
         assert!(path.points().len() <= 6, "{:?}", path.points());
+    }
+
+    /// Through the one gap, a preferred margin wider than the gap keeps what the gap has,
+    /// and the path still keeps the asked margin everywhere.
+    #[test]
+    fn a_preferred_path_keeps_the_room_of_the_gap() {
+        let map = gap_map();
+        let prefer = Some(Preference { margin: 0.4, weight: 10.0 });
+        let path = plan(&map, &Grid::new(&map), 0.1, prefer).unwrap();
+        assert!(keeps(&map, path.points(), 0.1));
+        assert!(keeps(&map, path.points(), 0.2), "the gap keeps 0.25 m: {:?}", path.points());
+        let bad = Some(Preference { margin: 0.4, weight: f64::NAN });
+        assert!(matches!(plan(&map, &Grid::new(&map), 0.1, bad), Err(PlanError::BadConfig { .. })));
     }
 
     #[test]

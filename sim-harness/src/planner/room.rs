@@ -9,6 +9,7 @@
 //! map is. The toll is a cost, not a constraint: every edge is still checked exactly at the
 //! planner's margin ([`super::FreeSpace`]), so the margin field here may be coarse.
 
+use super::PlanError;
 use crate::map::{Map, Point, geometry};
 
 /// How much room the planner prefers, and what a shortfall costs.
@@ -19,6 +20,26 @@ pub struct Preference {
     /// A metre of path that keeps no margin at all costs `1 + weight` metres; one at
     /// margin `m` below the preferred `p`, `1 + weight · (p − m) / p`.
     pub weight: f64,
+}
+
+impl Preference {
+    /// Checks that both fields are finite and non-negative: a negative or NaN toll would
+    /// make the tree's costs decrease along a branch, and rewiring could then close a
+    /// cycle.
+    ///
+    /// # Errors
+    /// [`PlanError::BadConfig`] naming the field.
+    pub fn check(&self) -> Result<(), PlanError> {
+        for (field, value) in
+            [("preference.margin", self.margin), ("preference.weight", self.weight)]
+        {
+            if !(value.is_finite() && value >= 0.0) {
+                let requirement = "finite and non-negative";
+                return Err(PlanError::BadConfig { field, value, requirement });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Cells per body clearance of the margin field: 0.05 m for point and car. The field is
