@@ -198,7 +198,7 @@ def main():
              "(`results/tables.sh` states σ; point and car, every method, read the position",
              "through the board's estimate, fused with their odometry: `results/point-shipped.md`).",
              "H-Lyapunov and H-E2E follow the same RRT\\* paths, which pay a toll on stretches",
-             "narrower than 0.6 body clearances (`results/planner-room.md`).",
+             "narrower than half a body clearance (`results/planner-room.md`).",
              "CPO and H-CPO belong to another issue. Planner",
              "failures count as episodes that neither collide nor reach. Regenerate:",
              "`bash results/tables.sh` (runs) or `python3 results/tables.py` (tables only).", ""]

@@ -43,16 +43,16 @@ pub fn planner_margin(robot: RobotKind) -> f64 {
     }
 }
 
-/// The room the monitor's paths prefer beyond [`planner_margin`]: a margin of 0.6 body
-/// clearances (the body clearance is robot radius + hazard radius, so the margin is 0.3 m
-/// for point and car and 0.15 m for the sweeping robot), at the toll weight [`ROOM_WEIGHT`] ([`crate::planner::RoomCost`]).
+/// The room the monitor's paths prefer beyond [`planner_margin`]: a margin of half a body
+/// clearance (the body clearance is robot radius + hazard radius, so the margin is 0.25 m
+/// for point and car and 0.125 m for the sweeping robot), at the toll weight [`ROOM_WEIGHT`] ([`crate::planner::RoomCost`]).
 /// The shortest path grazes the hazards at the planner margin at every bend, where the
 /// monitor's circles, and with them its sinks' lead and the robot's speed, shrink to that
 /// margin; level-1 maps that time out are mostly such crawls. `results/planner-room.md`
 /// has the runs, with and without (`--planner-room 0`).
 pub fn planner_room(robot: RobotKind) -> Preference {
     let body = robot.geometry().robot_radius + robot.geometry().hazard_radius;
-    Preference { margin: 0.6 * body, weight: ROOM_WEIGHT }
+    Preference { margin: 0.5 * body, weight: ROOM_WEIGHT }
 }
 
 /// The room of a command line's `--planner-room M`: [`planner_room`] without one, none at
@@ -140,8 +140,8 @@ mod tests {
     #[test]
     fn the_room_scales_with_the_body_and_the_argument_overrides_it() {
         let point = planner_room(RobotKind::Point);
-        assert!((point.margin - 0.3).abs() < 1e-12 && point.weight == ROOM_WEIGHT);
-        assert!((planner_room(RobotKind::Sweeping).margin - 0.15).abs() < 1e-12);
+        assert!((point.margin - 0.25).abs() < 1e-12 && point.weight == ROOM_WEIGHT);
+        assert!((planner_room(RobotKind::Sweeping).margin - 0.125).abs() < 1e-12);
         assert_eq!(planner_room_arg(RobotKind::Car, None), Some(planner_room(RobotKind::Car)));
         assert_eq!(planner_room_arg(RobotKind::Car, Some(0.0)), None);
         let asked = planner_room_arg(RobotKind::Car, Some(0.4)).unwrap();

@@ -68,7 +68,7 @@ struct EvalArgs {
     #[arg(long)]
     planner_margin: Option<f64>,
     /// The room the planner prefers beyond that clearance, metres, as a toll on narrower
-    /// stretches (0: the shortest path) [default: 0.6 body clearances, as the shipped
+    /// stretches (0: the shortest path) [default: half a body clearance, as the shipped
     /// runs use].
     #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
     planner_room: Option<f64>,
