@@ -47,9 +47,6 @@ impl Preference {
 /// margin.
 const CELLS_PER_CLEARANCE: f64 = 10.0;
 
-/// Sub-segments per cell length when an edge's toll is integrated (midpoint rule).
-const SAMPLES_PER_CELL: f64 = 1.0;
-
 /// The edge cost of a tree: its length, or its length with the room toll.
 #[derive(Debug, Clone, Default)]
 pub enum EdgeCost {
@@ -141,7 +138,7 @@ impl RoomCost {
         if preferred <= 0.0 || weight <= 0.0 || length == 0.0 {
             return length;
         }
-        let n = (length * SAMPLES_PER_CELL / self.cell).ceil().max(1.0);
+        let n = (length / self.cell).ceil().max(1.0);
         let shortfall: f64 = (0..n as usize)
             .map(|k| {
                 let t = (k as f64 + 0.5) / n;
