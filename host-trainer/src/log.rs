@@ -98,6 +98,29 @@ impl MetricLog {
         Ok(MetricLog { path: path.into(), file })
     }
 
+    /// Opens the log of a run resumed from its checkpoint at `env_steps`.
+    ///
+    /// Rows past `env_steps` were written after the checkpoint by a segment that stopped; the
+    /// resumed run writes those steps again, so they move to [`superseded_path`] (appended,
+    /// nothing is dropped) and the log stays one row per step count, in order.
+    ///
+    /// # Errors
+    /// [`TrainError::Io`] naming the file, or [`TrainError::Log`] for a row without a step count.
+    pub fn resume(path: &Path, env_steps: usize) -> Result<MetricLog> {
+        if path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
+            let (kept, stale) = split_at_step(path, &text, env_steps)?;
+            if !stale.is_empty() {
+                let mut old = MetricLog::append(&superseded_path(path))?;
+                write!(old.file, "{stale}").map_err(|e| TrainError::io(&old.path, e))?;
+                let tmp = path.with_extension("csv.tmp");
+                std::fs::write(&tmp, kept).map_err(|e| TrainError::io(&tmp, e))?;
+                std::fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))?;
+            }
+        }
+        MetricLog::append(path)
+    }
+
     /// Writes one row and flushes it.
     ///
     /// # Errors
@@ -107,6 +130,33 @@ impl MetricLog {
             .and_then(|()| self.file.flush())
             .map_err(|e| TrainError::io(&self.path, e))
     }
+}
+
+/// Where [`MetricLog::resume`] moves the rows a resumed run writes again: `train.csv` →
+/// `train.superseded.csv`.
+#[must_use]
+pub fn superseded_path(path: &Path) -> PathBuf {
+    path.with_extension("superseded.csv")
+}
+
+/// Splits a log's text into the header and rows up to `env_steps`, and the rows after.
+fn split_at_step<'a>(path: &Path, text: &'a str, env_steps: usize) -> Result<(&'a str, &'a str)> {
+    let mut at = 0;
+    for (k, line) in text.split_inclusive('\n').enumerate() {
+        if k > 0 {
+            let field = line.split(',').next().unwrap_or_default();
+            let step: usize = field.trim().parse().map_err(|e| TrainError::Log {
+                path: path.into(),
+                line: k + 1,
+                message: format!("env_steps {field:?}: {e}"),
+            })?;
+            if step > env_steps {
+                break;
+            }
+        }
+        at += line.len();
+    }
+    Ok(text.split_at(at))
 }
 
 /// Reads the columns `x` and `y` of a CSV log written by [`MetricLog`].
@@ -177,5 +227,24 @@ mod tests {
         let xy = read_columns(&path, "env_steps", "eval_return").unwrap();
         assert_eq!(xy, vec![(10.0, 3.25), (20.0, 3.25)]);
         assert!(read_columns(&path, "env_steps", "nope").is_err());
+    }
+
+    #[test]
+    fn a_resume_moves_the_rows_past_its_checkpoint_aside() {
+        let dir = std::env::temp_dir().join(format!("ht-log-resume-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("train.csv");
+        let _ = std::fs::remove_file(superseded_path(&path));
+        let rows = ["0,a", "100,b", "200,c", "300,d"].map(|r| format!("{r}\n")).concat();
+        std::fs::write(&path, format!("{HEADER}\n{rows}")).unwrap();
+        drop(MetricLog::resume(&path, 100).unwrap());
+        let kept = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(kept, format!("{HEADER}\n0,a\n100,b\n"));
+        let moved = std::fs::read_to_string(superseded_path(&path)).unwrap();
+        assert_eq!(moved, format!("{HEADER}\n200,c\n300,d\n"));
+        drop(MetricLog::resume(&path, 100).unwrap());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), kept);
+        std::fs::write(&path, format!("{HEADER}\nx,y\n")).unwrap();
+        assert!(matches!(MetricLog::resume(&path, 0), Err(TrainError::Log { line: 2, .. })));
     }
 }

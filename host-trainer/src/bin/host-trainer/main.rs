@@ -76,7 +76,8 @@ struct TrainArgs {
     /// Run folder: train.csv, checkpoint.bin, config.toml, model/.
     #[arg(long)]
     out: PathBuf,
-    /// Continue from `<out>/checkpoint.bin` (with `--steps`, to a new total).
+    /// Continue from `<out>/checkpoint.bin` (with `--steps`, to a new total). Log rows written
+    /// after that checkpoint move to `<out>/train.superseded.csv`.
     #[arg(long)]
     resume: bool,
     /// Also copy the saved model here (e.g. models/trained/point).
@@ -245,7 +246,7 @@ fn train(a: TrainArgs) -> Result<()> {
     };
     std::fs::write(dir.config(), trainer.config().to_toml())
         .with_context(|| dir.config().display().to_string())?;
-    let mut log = MetricLog::append(&dir.log())?;
+    let mut log = MetricLog::resume(&dir.log(), trainer.env_steps())?;
     let bar = ProgressBar::new(trainer.config().steps as u64);
     bar.set_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}",
