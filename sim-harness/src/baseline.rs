@@ -174,16 +174,18 @@ fn run_loop(
     let mut sensors = Sensors::new(config.noise, stream(result.seed, 3), robot.intrinsic_dim());
     let mut obs = Vec::with_capacity(obs_dim(robot));
     let mut next = 0;
+    let mut action = vec![0.0; robot.action_dim()];
     result.outcome = Outcome::Timeout;
     for step in 0..step_budget(config.level) {
-        let position = sensors.read(robot);
+        let position = sensors.read(robot, &action);
         while next + 1 < targets.len()
             && distance(position, targets[next]) <= geometry.waypoint_tolerance
         {
             next += 1;
         }
         observe(position, &sensors.intrinsic, targets[next], map.hazards(), &mut obs);
-        robot.step(&policy.act(&obs));
+        action = policy.act(&obs);
+        robot.step(&action);
         result.steps = step + 1;
         let now = robot.position();
         if map.in_collision(now) {
@@ -209,9 +211,9 @@ impl Sensors {
         Self { noise, rng: ChaCha8Rng::seed_from_u64(seed), intrinsic: vec![0.0; intrinsic_dim] }
     }
 
-    /// Samples every sensor; returns the position reading and keeps the
-    /// intrinsic one.
-    fn read(&mut self, robot: &dyn Robot) -> Point {
+    /// Samples every sensor, `applied` having driven the robot since the last
+    /// reading; returns the position reading and keeps the intrinsic one.
+    fn read(&mut self, robot: &dyn Robot, applied: &[f64]) -> Point {
         robot.intrinsic_obs(&mut self.intrinsic);
         let p = robot.position();
         let (sp, ss) = (self.noise.position, self.noise.sensor);
@@ -220,7 +222,7 @@ impl Sensors {
             *x += gauss(&mut self.rng, ss);
         }
         match &mut self.noise.filter {
-            Some(filter) => filter.update(robot, position, &self.intrinsic),
+            Some(filter) => filter.update(robot, position, &self.intrinsic, applied),
             None => position,
         }
     }

@@ -80,13 +80,6 @@ impl Default for Hardware {
     }
 }
 
-/// Whether `robot`'s sensors give the estimator a velocity, as its reading now shows.
-fn has_odometry(robot: &dyn Robot) -> bool {
-    let mut reading = vec![0.0; robot.intrinsic_dim()];
-    robot.intrinsic_obs(&mut reading);
-    robot.planar_velocity(&reading).is_some()
-}
-
 /// What the monitor reads when a frame is lost.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -156,8 +149,7 @@ impl<'m> Board<'m> {
     /// and a seed for the sensor and actuator imperfections.
     ///
     /// # Errors
-    /// A position filter whose gain is outside `(0, 1]`, or on a robot with no
-    /// odometry ([`Robot::planar_velocity`]).
+    /// A position filter whose gain is outside `(0, 1]`.
     pub fn new(
         robot: Box<dyn Robot>,
         monitor: BoardMonitor<'m>,
@@ -168,9 +160,6 @@ impl<'m> Board<'m> {
         let action = vec![0.0; robot.action_dim()];
         let pending = std::iter::repeat_n(action.clone(), hardware.delay).collect();
         let estimator = hardware.position_filter.map(PositionEstimator::new).transpose()?;
-        if estimator.is_some() && !has_odometry(robot.as_ref()) {
-            return Err(FilterError::NoOdometry(robot.kind()));
-        }
         Ok(Self {
             robot,
             monitor,
@@ -208,7 +197,7 @@ impl<'m> Board<'m> {
         if let Some(estimator) = &mut self.estimator {
             let z = [f64::from(frame.position.x), f64::from(frame.position.y)];
             let intrinsic: Vec<f64> = frame.intrinsic.iter().map(|&v| f64::from(v)).collect();
-            let [x, y] = estimator.update(self.robot.as_ref(), z, &intrinsic);
+            let [x, y] = estimator.update(self.robot.as_ref(), z, &intrinsic, &self.action);
             frame.position = Point::new(x as f32, y as f32);
         }
         let input = StepInput {

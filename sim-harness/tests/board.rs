@@ -150,7 +150,7 @@ fn summary_follows_the_paper() {
 }
 
 #[test]
-fn a_position_filter_needs_odometry_and_a_gain_in_range() {
+fn a_position_filter_needs_a_gain_in_range() {
     use sim_harness::estimator::FilterError;
     let arrays = sweeping_model(3.0).unwrap();
     let model = arrays.view();
@@ -159,8 +159,7 @@ fn a_position_filter_needs_odometry_and_a_gain_in_range() {
         let hardware = Hardware { position_filter: Some(gain), ..Hardware::default() };
         Board::new(make_robot(kind), monitor, &[], hardware, 0).map(|_| ())
     };
-    let sweeping = RobotKind::Sweeping;
-    assert_eq!(board(sweeping, 0.1), Err(FilterError::NoOdometry(sweeping)));
+    assert_eq!(board(RobotKind::Sweeping, 0.1), Ok(()));
     assert_eq!(board(RobotKind::Point, 0.0), Err(FilterError::Gain(0.0)));
     assert_eq!(board(RobotKind::Point, 0.1), Ok(()));
 }

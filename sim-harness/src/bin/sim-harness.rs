@@ -113,7 +113,7 @@ struct EvalArgs {
     #[arg(long, value_parser = offset, allow_hyphen_values = true)]
     position_offset: Option<[f64; 2]>,
     /// Feed the monitor the board's position estimate, the reading fused with
-    /// the odometry at this gain in (0, 1] (point and car; see
+    /// the odometry at this gain in (0, 1] (the sweeping robot's odometry is its commands; see
     /// `sim_harness::estimator`), instead of the raw reading.
     #[arg(long, value_parser = fraction, allow_negative_numbers = true)]
     position_filter: Option<f64>,
@@ -266,9 +266,6 @@ fn eval(args: &EvalArgs) -> Result<()> {
     let level = Level::new(args.level).with_context(|| format!("bad --level {}", args.level))?;
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
-    }
-    if args.position_filter.is_some() && args.robot == RobotKind::Sweeping {
-        bail!("--position-filter: the sweeping robot has no odometry to filter its position with");
     }
     let map = match &args.map {
         Some(path) => Some(Arc::new(load_map(path, args.robot)?)),

@@ -90,6 +90,15 @@ pub trait Robot: Send + Sync + fmt::Debug {
         None
     }
 
+    /// The world-frame displacement, metres, that applying `action` for one control period
+    /// commands, for a robot whose motion is its command (the sweeping robot): its odometry is
+    /// the action the board applied. `None` for a robot with dynamics, whose command sets a
+    /// force rather than a motion.
+    fn commanded_step(&self, action: &[f64]) -> Option<[f64; 2]> {
+        let _ = action;
+        None
+    }
+
     /// Length of the full observation: the goal vector plus the intrinsic sensors.
     fn obs_dim(&self) -> usize {
         2 + self.intrinsic_dim()

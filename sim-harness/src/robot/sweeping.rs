@@ -68,6 +68,12 @@ impl Robot for Sweeping {
         self.position
     }
 
+    /// `0.01·clip(a, −1, 1)`; a step the box clips is shorter than this.
+    fn commanded_step(&self, action: &[f64]) -> Option<[f64; 2]> {
+        let [x, y] = *action else { return None };
+        Some([x, y].map(|a| STEP_GAIN * a.clamp(-1.0, 1.0)))
+    }
+
     fn heading(&self) -> f64 {
         0.0
     }

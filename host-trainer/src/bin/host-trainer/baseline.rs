@@ -10,7 +10,6 @@ use sim_harness::baseline::{self, BaselineConfig, Guidance, Noise};
 use sim_harness::estimator::PositionEstimator;
 use sim_harness::map::Level;
 use sim_harness::metrics::{Summary, write_csv};
-use sim_harness::robot::RobotKind;
 
 #[derive(clap::Args)]
 pub(crate) struct BaselineArgs {
@@ -44,7 +43,7 @@ pub(crate) struct BaselineArgs {
     #[arg(long, default_value_t = 0.0, value_parser = non_negative, allow_negative_numbers = true)]
     sensor_noise: f64,
     /// The policy reads the position estimate of this gain in (0, 1], the reading fused
-    /// with the odometry (point and car; `sim_harness::estimator`), as `sim-harness eval
+    /// with the odometry (`sim_harness::estimator`), as `sim-harness eval
     /// --position-filter` gives the monitor.
     #[arg(long, value_parser = gain, allow_negative_numbers = true)]
     position_filter: Option<f64>,
@@ -90,9 +89,6 @@ pub(crate) fn run(a: BaselineArgs) -> Result<()> {
     config.planner_margin = a.planner_margin.or(config.planner_margin);
     config.planner_room = sim_harness::shipped::planner_room_arg(robot, a.planner_room);
     let filter = a.position_filter.map(PositionEstimator::new).transpose()?;
-    if filter.is_some() && robot == RobotKind::Sweeping {
-        bail!("--position-filter: the sweeping robot has no odometry to filter its position with");
-    }
     config.noise = Noise { position: a.position_noise, sensor: a.sensor_noise, filter };
     let started = std::time::Instant::now();
     let results = baseline::evaluate(&policy, &config, a.episodes, a.seed);
