@@ -10,13 +10,12 @@
 # H-Lyapunov is the shipped int8 model through monitor-core (sim-harness eval); E2E and H-E2E
 # are the committed E2E controllers (models/e2e/<robot>, results/e2e.md) through
 # `host-trainer baseline`. Noise, as in results/faults.md: the position reading σ 0.02 m for
-# the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car. Point and car
-# read their position through the board's estimate (`--position-filter 0.05`, the reading
-# fused with the odometry of their velocimeter and magnetometer: sim_harness::estimator), every
-# method alike; the sweeping robot has no odometry sensor and reads it raw. Under noise the
-# monitor's runtime checks are set for a noisy sensor, as results/faults.md advises: the
-# Lyapunov tolerance 4b for point and car; for the sweeping robot, whose b = 2.5 mm is an
-# eighth of its noise and whose circle check trips on the noise alone, 50b and no circle check.
+# the sweeping robot, σ 0.05 m and every other sensor σ 0.02 for point and car. Every robot
+# reads its position through the board's estimate (`--position-filter 0.05`, the reading fused
+# with the odometry: point and car their velocimeter and magnetometer, the sweeping robot the
+# displacement its applied action commands; sim_harness::estimator), every method alike. Under
+# noise the monitor's runtime checks are set for a noisy sensor, as results/faults.md advises:
+# the Lyapunov tolerance 4b.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p sim-harness -p host-trainer
@@ -27,13 +26,10 @@ robots=("$@")
 
 noise_flags() {
   if [[ $1 == sweeping ]]; then
-    echo "--position-noise 0.02"
+    echo "--position-noise 0.02 --position-filter 0.05"
   else
     echo "--position-noise 0.05 --sensor-noise 0.02 --position-filter 0.05"
   fi
-}
-noisy_checks() {
-  if [[ $1 == sweeping ]]; then echo "--v-rise-bounds 50 --no-circle-check"; else echo "--v-rise-bounds 4"; fi
 }
 lyapunov_csv() {
   if [[ $1 == sweeping ]]; then echo "results/sweeping-analytic-l$2$3.csv"; else echo "results/$1-shipped-l$2$3.csv"; fi
@@ -47,7 +43,7 @@ for robot in "${robots[@]}"; do
   for level in 1 2 3; do
     for run in ${RUNS:-clean noise}; do
       flags="" checks="" suffix=""
-      if [[ $run == noise ]]; then flags="$(noise_flags "$robot")" checks="$(noisy_checks "$robot")" suffix="-noise"; fi
+      if [[ $run == noise ]]; then flags="$(noise_flags "$robot")" checks="--v-rise-bounds 4" suffix="-noise"; fi
       echo "== $robot level $level $run"
       # shellcheck disable=SC2086
       "$bin/sim-harness" eval --robot "$robot" --level "$level" --episodes 100 --seed 0 $flags $checks \
