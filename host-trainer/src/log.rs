@@ -102,7 +102,9 @@ impl MetricLog {
     ///
     /// Rows past `env_steps` were written after the checkpoint by a segment that stopped; the
     /// resumed run writes those steps again, so they move to [`superseded_path`] (appended,
-    /// nothing is dropped) and the log stays one row per step count, in order.
+    /// nothing is dropped) and the log stays one row per step count, in order. So does a last
+    /// line without its newline, which a stop cut short. A stop between the two writes leaves
+    /// the moved rows in both files; the next resume moves them again.
     ///
     /// # Errors
     /// [`TrainError::Io`] naming the file, or [`TrainError::Log`] for a row without a step count.
@@ -110,9 +112,14 @@ impl MetricLog {
         if path.exists() {
             let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
             let (kept, stale) = split_at_step(path, &text, env_steps)?;
-            if !stale.is_empty() {
-                let mut old = MetricLog::append(&superseded_path(path))?;
-                write!(old.file, "{stale}").map_err(|e| TrainError::io(&old.path, e))?;
+            if kept.is_empty() || !stale.is_empty() {
+                if !stale.is_empty() {
+                    let mut old = MetricLog::append(&superseded_path(path))?;
+                    let end = if stale.ends_with('\n') { "" } else { "\n" };
+                    write!(old.file, "{stale}{end}").map_err(|e| TrainError::io(&old.path, e))?;
+                }
+                let header = format!("{HEADER}\n");
+                let kept = if kept.is_empty() { header.as_str() } else { kept };
                 let tmp = path.with_extension("csv.tmp");
                 std::fs::write(&tmp, kept).map_err(|e| TrainError::io(&tmp, e))?;
                 std::fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))?;
@@ -139,10 +146,15 @@ pub fn superseded_path(path: &Path) -> PathBuf {
     path.with_extension("superseded.csv")
 }
 
-/// Splits a log's text into the header and rows up to `env_steps`, and the rows after.
+/// Splits a log's text into the header and rows up to `env_steps`, and the rest: the rows
+/// after, and a last line without its newline.
 fn split_at_step<'a>(path: &Path, text: &'a str, env_steps: usize) -> Result<(&'a str, &'a str)> {
     let mut at = 0;
     for (k, line) in text.split_inclusive('\n').enumerate() {
+        if !line.ends_with('\n') {
+            // A cut header holds no data; the caller writes it whole.
+            return Ok(if k == 0 { ("", "") } else { text.split_at(at) });
+        }
         if k > 0 {
             let field = line.split(',').next().unwrap_or_default();
             let step: usize = field.trim().parse().map_err(|e| TrainError::Log {
@@ -244,6 +256,17 @@ mod tests {
         assert_eq!(moved, format!("{HEADER}\n200,c\n300,d\n"));
         drop(MetricLog::resume(&path, 100).unwrap());
         assert_eq!(std::fs::read_to_string(&path).unwrap(), kept);
+        std::fs::write(&path, format!("{HEADER}\n0,a\n100,b\n200,c")).unwrap();
+        drop(MetricLog::resume(&path, 300).unwrap());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), kept);
+        let moved = std::fs::read_to_string(superseded_path(&path)).unwrap();
+        assert!(moved.ends_with("300,d\n200,c\n"), "{moved:?}");
+        for cut in ["", HEADER] {
+            std::fs::write(&path, cut).unwrap();
+            drop(MetricLog::resume(&path, 0).unwrap());
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{HEADER}\n"));
+        }
+        assert_eq!(std::fs::read_to_string(superseded_path(&path)).unwrap(), moved);
         std::fs::write(&path, format!("{HEADER}\nx,y\n")).unwrap();
         assert!(matches!(MetricLog::resume(&path, 0), Err(TrainError::Log { line: 2, .. })));
     }

@@ -62,7 +62,7 @@ pub enum EpisodeError {
         /// Why.
         source: PathError,
     },
-    /// The board's settings do not fit the robot.
+    /// The board's settings are out of range.
     #[error("board rejected: {0}")]
     Board(FilterError),
 }

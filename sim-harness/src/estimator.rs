@@ -147,11 +147,14 @@ mod tests {
 
     #[test]
     fn odometry_follows_the_robot() {
-        for kind in [RobotKind::Sweeping, RobotKind::Point, RobotKind::Car] {
-            // 80 s of driving (the car's), nearly on the odometry alone: a wrong sign or axis
-            // would be off by metres; the car's tilt and wheel slip leave about a centimetre.
+        // 2000 periods nearly on the odometry alone: a wrong sign or axis would be off by
+        // metres; the car's tilt and wheel slip leave about a centimetre. The sweeping robot's
+        // commands are its motion, so a command paired with the wrong period shows at once.
+        for (kind, drift) in
+            [(RobotKind::Sweeping, 1e-9), (RobotKind::Point, 0.03), (RobotKind::Car, 0.03)]
+        {
             let (_, clean) = errors(kind, 0.001, 0.0, usize::MAX);
-            assert!(clean < 0.03, "{kind:?}: dead reckoning drifted {clean} m");
+            assert!(clean < drift, "{kind:?}: dead reckoning drifted {clean} m");
         }
     }
 
@@ -197,5 +200,8 @@ mod tests {
         assert!(est.update(sweeping.as_ref(), [f64::NAN; 2], &[], &[1.0, -1.0])[0].is_nan());
         let e = est.update(sweeping.as_ref(), [5.0, 5.0], &[], &[2.0, f64::NAN]);
         assert!((e[0] - 5.005).abs() < 1e-12 && (e[1] - 4.995).abs() < 1e-12, "{e:?}");
+        // A command beyond the actuator's range moves the robot by its clipped step.
+        let e = est.update(sweeping.as_ref(), [5.015, 4.985], &[], &[2.0, -3.0]);
+        assert!((e[0] - 5.015).abs() < 1e-12 && (e[1] - 4.985).abs() < 1e-12, "{e:?}");
     }
 }

@@ -164,6 +164,25 @@ fn a_position_filter_needs_a_gain_in_range() {
     assert_eq!(board(RobotKind::Point, 0.1), Ok(()));
 }
 
+#[test]
+fn the_estimate_follows_the_applied_action_through_delay_and_saturation() {
+    // On noise-free readings an estimate carried by the action the robot received is the
+    // reading itself, so the monitor drives as it does on the raw reading; one carried by the
+    // action decided this period, or before saturation, runs ahead of the robot.
+    for hardware in [
+        Hardware { delay: 2, ..Hardware::default() },
+        Hardware { saturation: 0.5, ..Hardware::default() },
+    ] {
+        let (raw, raw_statuses) = board_run(hardware, 150);
+        let filtered = Hardware { position_filter: Some(0.05), ..hardware };
+        let (estimated, statuses) = board_run(filtered, 150);
+        assert_eq!(statuses, raw_statuses);
+        for (a, b) in raw.iter().zip(&estimated) {
+            assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9, "{a:?} {b:?}");
+        }
+    }
+}
+
 /// Steps of a noisy point drive to a waypoint 1.5 m ahead on which the monitor alarmed, and
 /// the distance covered. The heading drawn by seed 2 lets a clean drive arrive without an
 /// alarm (seeds 0 and 4 start with a turn whose V rise holds the robot, noise or not).

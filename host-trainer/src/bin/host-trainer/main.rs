@@ -13,7 +13,7 @@ use host_trainer::evaluate::{
     reach_rate,
 };
 use host_trainer::learner::Learner;
-use host_trainer::log::{MetricLog, read_columns};
+use host_trainer::log::{MetricLog, read_columns, superseded_path};
 use host_trainer::lyapunov::RiskMargins;
 use host_trainer::nn::{Matrix, Mlp};
 use host_trainer::plot::{Curve, Run, plot_curves};
@@ -242,6 +242,7 @@ fn train(a: TrainArgs) -> Result<()> {
         t
     } else {
         let _ = std::fs::remove_file(dir.log());
+        let _ = std::fs::remove_file(superseded_path(&dir.log()));
         Learner::new(config_of(&a)?)?
     };
     std::fs::write(dir.config(), trainer.config().to_toml())
