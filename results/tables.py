@@ -49,7 +49,7 @@ PAPER_STEPS = {
 PAPER_T3 = {"sweeping": (99.67, 99.42), "point": (98.97, 96.77), "car": (97.06, 94.54)}
 # The rows of results/table3.csv that are the paper's comparison: the robot's training config
 # (for point, the settling one that ships), also at three times the steps (the car: 600 k and
-# 1 M), co-learned (also with V on the newest transitions, `lyap_window`), and V post-learned
+# 1 M; seed 1's rows are checkpoints of one 2 M-step run), co-learned (also with V on the newest transitions, `lyap_window`), and V post-learned
 # on plain TD3, which the window does not touch. Each entry: label, robot, co-learn prefix, post-learn prefix.
 T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
            ("sweeping, 60 k steps", "sweeping", "colearn 60k seed", "plain TD3 60k seed"),
@@ -60,9 +60,9 @@ T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
            ("point, 200 k steps, seed 0 only, V on the newest 50 k", "point", "colearn recent 200k seed", "plain TD3 settling seed 0"),
            ("point, 600 k steps", "point", "colearn settling 600k seed", "plain TD3 settling 600k seed"),
            ("point, 600 k steps, V on the newest 50 k", "point", "colearn recent 600k seed", "plain TD3 settling 600k seed"),
-           ("car, 600 k steps", "car", "colearn 600k seed", "plain TD3 600k seed"),
-           ("car, 600 k steps, V on the newest 50 k", "car", "colearn recent 600k seed", "plain TD3 600k seed"),
-           ("car, 1 M steps (600 k resumed)", "car", "colearn 1M seed", "plain TD3 1M seed")]
+           ("car, 600 k steps (seed 1: a checkpoint of its 2 M run)", "car", "colearn 600k seed", "plain TD3 600k seed"),
+           ("car, 600 k steps, seed 0 only, V on the newest 50 k", "car", "colearn recent 600k seed", "plain TD3 600k seed 0"),
+           ("car, 1 M steps (seed 0: 600 k resumed; seed 1: a checkpoint of its 2 M run)", "car", "colearn 1M seed", "plain TD3 1M seed")]
 
 
 def table3():
