@@ -11,6 +11,7 @@
 pub mod error;
 pub mod report;
 pub mod robot;
+pub mod split;
 
 use std::time::Instant;
 
@@ -21,6 +22,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::export::error::CertifyError;
+use crate::export::split::{ErrorSplit, measure_split};
 use crate::nn::{Matrix, Mlp};
 use crate::quantize::eval::{MAX_WIDTH, QuantError, QuantEval, measure};
 use crate::quantize::state_box::StateBox;
@@ -31,6 +33,8 @@ use crate::v_function::VFunction;
 
 /// Box states per error-measurement batch.
 const ERROR_BATCH: usize = 16_384;
+/// Most uniform box states of the error split ([`split`]).
+const SPLIT_SAMPLES: usize = 262_144;
 
 /// Settings of one export.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +87,8 @@ pub struct Certified {
     pub face_error: QuantError,
     /// monitor-core's analytic activation-rounding bound of V.
     pub rounding_bound: f32,
+    /// Which rounding the V error comes from, over uniform box states.
+    pub split: ErrorSplit,
     /// The table.
     pub table: Table,
     /// The independent check, per key.
@@ -122,14 +128,20 @@ pub fn export_bundle(
     calibration.data.extend(&calib.data);
     let mut arrays =
         quantize_model(v, policy, &state_box, &calibration, geometry, config.quantize)?;
-    let (box_error, face_error, calib_error, rounding_bound) = {
+    let (box_error, face_error, calib_error, rounding_bound, split) = {
         let q = QuantEval::new(&arrays)?;
         let calib_in_box = clamp_rows(calib, &state_box);
+        // Its own stream: the draws above stay those of earlier bundles.
+        let mut split_rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x5B11_7000);
+        let split_states =
+            state_box.sample_matrix(&mut split_rng, config.error_samples.min(SPLIT_SAMPLES));
+        let scaling = arrays.view().scaling;
         (
             measure_box(&q, v, policy, &state_box, config, Draw::Uniform)?,
             measure_box(&q, v, policy, &state_box, config, Draw::Faces)?,
             measure(&q, v, policy, &calib_in_box)?,
             rounding_bound(&arrays.lyapunov),
+            measure_split(&q, v, &arrays.lyapunov, &scaling, &split_states)?,
         )
     };
     let worst = box_error.v_max.max(face_error.v_max).max(calib_error.v_max);
@@ -158,6 +170,7 @@ pub fn export_bundle(
         calib_error,
         face_error,
         rounding_bound,
+        split,
         table,
         checks,
         table_seconds,

@@ -7,6 +7,7 @@ use monitor_core::LyapunovForm;
 
 use crate::export::Certified;
 use crate::export::error::CertifyError;
+use crate::export::split::ErrorSplit;
 use crate::quantize::eval::{LEVELS, QuantError, level_floor};
 
 /// The CSV of the table: one row per key, with its check.
@@ -80,6 +81,7 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
         "\nStored V error bound b = {:.5} (measured worst × factor); monitor-core's analytic activation-rounding bound: {:.5}.\n",
         t.bound, c.rounding_bound
     );
+    split_line(&mut md, &c.split);
     level_table(&mut md, &c.box_error.merge(c.face_error).merge(c.calib_error));
     let _ = writeln!(md, "## Table\n");
     let _ = writeln!(
@@ -120,6 +122,15 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
         c.check_seconds
     );
     md
+}
+
+/// Which rounding the error comes from ([`crate::export::split`]).
+fn split_line(md: &mut String, s: &ErrorSplit) {
+    let _ = writeln!(
+        md,
+        "Where it comes from, each rounding alone over {} uniform box states (max abs; they need not add): int8 weights {:.5}, int8 inputs {:.5}, int8 hidden activations {:.5}.\n",
+        s.samples, s.weights, s.inputs, s.activations
+    );
 }
 
 /// Writes `<stem>.md` and `<stem>.csv`.
