@@ -49,6 +49,9 @@ pub struct ExportConfig {
     pub calibration_box_samples: usize,
     /// Stored bound over measured worst V error.
     pub bound_factor: f32,
+    /// A bound to store instead of the measured one: an experiment on what a
+    /// finer V would buy, whose bundle the independent check may refute.
+    pub what_if_bound: Option<f32>,
     /// Accepted states of the independent check, over all keys.
     pub check_samples: usize,
     /// Most draws per wanted check state.
@@ -65,6 +68,7 @@ impl Default for ExportConfig {
             error_samples: 1_000_000,
             calibration_box_samples: 65_536,
             bound_factor: 1.25,
+            what_if_bound: None,
             check_samples: 1_000_000,
             check_draw_factor: 256,
             seed: 0,
@@ -89,6 +93,8 @@ pub struct Certified {
     pub rounding_bound: f32,
     /// Which rounding the V error comes from, over uniform box states.
     pub split: ErrorSplit,
+    /// Whether b is [`ExportConfig::what_if_bound`], not measured.
+    pub what_if: bool,
     /// The table.
     pub table: Table,
     /// The independent check, per key.
@@ -145,7 +151,7 @@ pub fn export_bundle(
         )
     };
     let worst = box_error.v_max.max(face_error.v_max).max(calib_error.v_max);
-    let bound = config.bound_factor * worst;
+    let bound = config.what_if_bound.unwrap_or(config.bound_factor * worst);
     let q = QuantEval::new(&arrays)?;
     let started = Instant::now();
     let table = build_table(v, &q, &state_box, bound, sink, config.table)?;
@@ -171,6 +177,7 @@ pub fn export_bundle(
         face_error,
         rounding_bound,
         split,
+        what_if: config.what_if_bound.is_some(),
         table,
         checks,
         table_seconds,

@@ -68,3 +68,20 @@ fn point_shaped_random_net_has_no_violation() {
     assert_eq!(violations, 0, "{}", table_csv(&c));
     assert!(c.table.radii.windows(2).all(|w| w[1] >= w[0]));
 }
+
+/// A what-if bound below the measured error is stored as given, the report
+/// calls it uncertified, and the independent check finds it exceeded.
+#[test]
+fn a_what_if_bound_below_the_error_is_stored_and_refuted() {
+    let spec = RobotSpec::new(RobotKind::Sweeping);
+    let (v, pi) = sweeping_exact();
+    let g = spec.goal_half_width;
+    let bx = StateBox::new(vec![-g, -g], vec![g, g]).expect("box");
+    let calib = bx.sample_matrix(&mut ChaCha8Rng::seed_from_u64(1), 1000);
+    let config = ExportConfig { what_if_bound: Some(1e-5), ..small() };
+    let c = export_bundle(&v, &pi, &[0.0; 2], &calib, bx, spec.geometry, &config).expect("export");
+    assert_eq!(c.arrays.v_error_bound, 1e-5);
+    assert!(c.box_error.v_max > 1e-5, "the sweeping V_q errs by more: {}", c.box_error.v_max);
+    assert!(c.checks.iter().map(|k| k.bound_misses).sum::<usize>() > 0, "{}", table_csv(&c));
+    assert!(summary_markdown(&c, "sweeping", "test").contains("uncertified"));
+}

@@ -170,9 +170,11 @@ pub struct Checks {
 impl Checks {
     /// All three checks on, the Lyapunov tolerance at `2 b`: the smallest at which
     /// an alarm means that the `f32` V rose. On the fault-free runs of the
-    /// shipped point and sweeping models it fires at most once in 100
-    /// episodes per level and costs no reach (`results/faults.md`); noisy
-    /// sensors need more, by the V change their noise causes.
+    /// shipped sweeping model it never fires; the shipped point model's V
+    /// falls on 98.9 % of transitions, and it fires in a few episodes in 100
+    /// per level, each of which misses with the checks off too
+    /// (`results/faults.md`). Noisy sensors need more, by the V change their
+    /// noise causes.
     /// The frozen-position check fires on the 5th repeated reading.
     pub const DEFAULT: Self =
         Self { v_rise_bounds: 2.0, circle: true, frozen_steps: FROZEN_STEPS_DEFAULT };

@@ -66,6 +66,13 @@ struct Args {
     /// independent check refuses a bundle whose b it finds exceeded.
     #[arg(long, default_value_t = ExportConfig::default().bound_factor)]
     bound_factor: f32,
+    /// Store this V error bound instead of the measured one, and write the
+    /// bundle even where the independent check refutes it: an experiment on
+    /// what a finer V would buy. The bundle's provenance says it is
+    /// uncertified; never flash it. Needs --report, so that the committed
+    /// report stays.
+    #[arg(long)]
+    what_if_bound: Option<f32>,
 }
 
 /// States of the visited range, as the calibration set.
@@ -85,6 +92,15 @@ fn main() -> Result<()> {
         bail!("--bound-factor {}: must be finite and positive", args.bound_factor);
     }
     config.bound_factor = args.bound_factor;
+    if let Some(b) = args.what_if_bound {
+        if !(b.is_finite() && b >= 0.0) {
+            bail!("--what-if-bound {b}: must be finite and non-negative");
+        }
+        if args.report.is_none() {
+            bail!("--what-if-bound needs --report: the default report is the certified one");
+        }
+    }
+    config.what_if_bound = args.what_if_bound;
     config.quantize.headroom = args.headroom;
     config.table.keys = args.keys;
     config.table.starts = args.starts;
@@ -119,7 +135,7 @@ fn main() -> Result<()> {
         certified.table_seconds,
         stem.display()
     );
-    if violations + misses > 0 {
+    if violations + misses > 0 && args.what_if_bound.is_none() {
         bail!("the independent check failed: no bundle written (the report says where)");
     }
     if let Some(out) = &args.out {
@@ -140,7 +156,10 @@ type Loaded = (VFunction, Mlp, Range, Vec<f32>, OwnedProvenance);
 
 /// The networks, the visited range, the training sink and the provenance.
 fn load(args: &Args) -> Result<Loaded> {
-    let created_by = format!("certify {}", env!("CARGO_PKG_VERSION"));
+    let created_by = match args.what_if_bound {
+        None => format!("certify {}", env!("CARGO_PKG_VERSION")),
+        Some(b) => format!("certify {} what-if b {b}: uncertified", env!("CARGO_PKG_VERSION")),
+    };
     if args.analytic {
         if args.robot != RobotKind::Sweeping {
             bail!("--analytic exists for the sweeping robot only, not {}", args.robot);

@@ -76,9 +76,11 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
             e.samples, e.v_max, e.v_mean, e.action_max, e.action_mean
         );
     }
+    let origin =
+        if c.what_if { "what-if, not measured: uncertified" } else { "measured worst × factor" };
     let _ = writeln!(
         md,
-        "\nStored V error bound b = {:.5} (measured worst × factor); monitor-core's analytic activation-rounding bound: {:.5}.\n",
+        "\nStored V error bound b = {:.5} ({origin}); monitor-core's analytic activation-rounding bound: {:.5}.\n",
         t.bound, c.rounding_bound
     );
     split_line(&mut md, &c.split);
