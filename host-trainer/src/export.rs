@@ -123,6 +123,9 @@ pub fn export_bundle(
     geometry: Geometry,
     config: &ExportConfig,
 ) -> Result<Certified, CertifyError> {
+    if let Some(b) = config.what_if_bound.filter(|b| !(b.is_finite() && *b >= 0.0)) {
+        return Err(CertifyError::Table(format!("what-if bound {b}: not finite and non-negative")));
+    }
     for (net, mlp) in [("lyapunov", &v.net), ("policy", policy)] {
         if mlp.inputs() != state_box.dims() {
             return Err(CertifyError::Width { net, expected: state_box.dims(), got: mlp.inputs() });

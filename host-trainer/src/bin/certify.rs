@@ -6,7 +6,7 @@
 //! certify --robot sweeping --analytic            # the exact sweeping model, report only
 //! ```
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
@@ -21,6 +21,7 @@ use model_bundle::{OwnedBundle, OwnedProvenance};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sim_harness::robot::RobotKind;
+use sim_harness::shipped;
 
 /// Certify a trained model for the monitor.
 #[derive(Debug, Parser)]
@@ -69,9 +70,9 @@ struct Args {
     /// Store this V error bound instead of the measured one, and write the
     /// bundle even where the independent check refutes it: an experiment on
     /// what a finer V would buy. The bundle's provenance says it is
-    /// uncertified; never flash it. Needs --report, so that the committed
-    /// report stays.
-    #[arg(long)]
+    /// uncertified; never flash it. Needs --report, and refuses the shipped
+    /// bundles' folder and reports, so that neither can be overwritten.
+    #[arg(long, conflicts_with = "bound_factor")]
     what_if_bound: Option<f32>,
 }
 
@@ -96,9 +97,7 @@ fn main() -> Result<()> {
         if !(b.is_finite() && b >= 0.0) {
             bail!("--what-if-bound {b}: must be finite and non-negative");
         }
-        if args.report.is_none() {
-            bail!("--what-if-bound needs --report: the default report is the certified one");
-        }
+        refuse_shipped_paths(&args)?;
     }
     config.what_if_bound = args.what_if_bound;
     config.quantize.headroom = args.headroom;
@@ -144,6 +143,28 @@ fn main() -> Result<()> {
         let bundle = OwnedBundle::new(spec.robot_id(), &names, provenance, certified.arrays);
         bundle.write(out).with_context(|| format!("writing {}", out.display()))?;
         println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// A what-if run may write neither into `models/` (what the simulator, codegen
+/// and the firmware read) nor over the committed report of its robot.
+fn refuse_shipped_paths(args: &Args) -> Result<()> {
+    let Some(report) = &args.report else {
+        bail!("--what-if-bound needs --report: the default report is the certified one");
+    };
+    let models = shipped::models_dir();
+    let results = models.join("../results");
+    let same_dir = |path: &Path, dir: &Path| {
+        let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        matches!((parent.canonicalize(), dir.canonicalize()), (Ok(a), Ok(b)) if a == b)
+    };
+    if args.out.as_deref().is_some_and(|out| same_dir(out, &models)) {
+        bail!("--what-if-bound writes an uncertified bundle: not into {}", models.display());
+    }
+    let certified_report = format!("certify-{}", args.robot);
+    if same_dir(report, &results) && report.file_name().is_some_and(|n| *n == *certified_report) {
+        bail!("--what-if-bound would overwrite the certified report {}", report.display());
     }
     Ok(())
 }

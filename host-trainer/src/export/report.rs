@@ -130,7 +130,7 @@ pub fn summary_markdown(c: &Certified, robot: &str, command: &str) -> String {
 fn split_line(md: &mut String, s: &ErrorSplit) {
     let _ = writeln!(
         md,
-        "Where it comes from, each rounding alone over {} uniform box states (max abs; they need not add): int8 weights {:.5}, int8 inputs {:.5}, int8 hidden activations {:.5}.\n",
+        "Where it comes from, each rounding in turn over {} uniform box states (max abs; they need not add): int8 weights {:.5}, then int8 inputs {:.5}, then int8 hidden activations with their saturation and fixed-point multipliers {:.5}.\n",
         s.samples, s.weights, s.inputs, s.activations
     );
 }

@@ -1,10 +1,11 @@
 //! Where the V error comes from: the int8 weights, the int8 inputs, or the
 //! int8 hidden activations.
 //!
-//! Three float evaluations sit between `V_f` and `V_q`: `V_w`, the network
-//! with the int8 weights and biases dequantized, on the real input; `V_wx`,
-//! the same on the input rounded to its int8 grid; and `V_q`, which also
-//! rounds every hidden activation. The cone form's goal term takes the
+//! Two float evaluations sit between `V_f` and `V_q`, each adding one
+//! rounding to the last: `V_w`, the network with the int8 weights and biases
+//! dequantized, on the real input; `V_wx`, the same on the input rounded to
+//! its int8 grid; then `V_q`, which also rounds every hidden activation (and
+//! saturates it at 127, and scales it by the fixed-point multipliers). The cone form's goal term takes the
 //! unrounded goal throughout, as the monitor does. The split says which
 //! precision a smaller bound b would need: it is a diagnosis, never part of b.
 
@@ -17,7 +18,7 @@ use crate::nn::{Dense, Matrix};
 use crate::quantize::eval::QuantEval;
 use crate::v_function::VFunction;
 
-/// The largest error of each rounding, alone, over some states.
+/// The largest error each rounding adds, in turn, over some states.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ErrorSplit {
     /// States measured.
@@ -26,7 +27,7 @@ pub struct ErrorSplit {
     pub weights: f32,
     /// `max |V_wx − V_w|`: input rounding.
     pub inputs: f32,
-    /// `max |V_q − V_wx|`: hidden-activation rounding.
+    /// `max |V_q − V_wx|`: hidden-activation rounding and saturation.
     pub activations: f32,
 }
 
@@ -107,21 +108,30 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// A net whose weights sit on their int8 grids dequantizes to itself,
-    /// and each rounding shows up in its own column.
+    /// A net whose weights sit on their int8 grids dequantizes to itself, on
+    /// an asymmetric box (distinct input steps) with distinct rows and
+    /// non-zero biases, and each rounding shows up in its own column.
     #[test]
-    fn each_rounding_is_measured_alone() {
+    fn each_rounding_is_measured_in_its_own_column() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let mut net = Mlp::new(&[3, 4, 1], Activation::Relu, Activation::Identity, &mut rng);
-        // Multiples of 1/127 of each row's largest weight: exact in int8.
-        for (k, w) in net.layers[0].weight.iter_mut().enumerate() {
-            *w = [1.0, -64.0 / 127.0, 32.0 / 127.0][k % 3];
+        // Layer 0 sees `x · inv_step`: its weights on x are multiples of
+        // `inv_step[i] / 127` of each row's largest, so exact in int8.
+        let bx = StateBox::new(vec![-1.0, -2.0, -0.5], vec![1.0, 2.0, 0.5]).expect("box");
+        let inv_step = bx.inv_step();
+        let steps =
+            [[127.0, -64.0, 32.0], [-16.0, 127.0, 8.0], [100.0, 50.0, -127.0], [1.0, 2.0, 127.0]];
+        for (row, k) in net.layers[0].weight.chunks_exact_mut(3).zip(steps) {
+            for ((w, k), s) in row.iter_mut().zip(k).zip(&inv_step) {
+                *w = k * s / 127.0;
+            }
         }
+        // Layer 0's bias grid is one weight step, 1/127: these are on it.
+        net.layers[0].bias.copy_from_slice(&[32.0 / 127.0, -13.0 / 127.0, 51.0 / 127.0, 0.0]);
         net.layers[1].weight.copy_from_slice(&[1.0, 64.0 / 127.0, -1.0, 32.0 / 127.0]);
-        net.layers.iter_mut().for_each(|l| l.bias.fill(0.0));
+        net.layers[1].bias[0] = 0.3;
         let v = VFunction::network(net);
-        let bx = StateBox::new(vec![-1.0; 3], vec![1.0; 3]).expect("box");
-        let x = bx.sample_matrix(&mut ChaCha8Rng::seed_from_u64(3), 2048);
+        let x = bx.sample_matrix(&mut rng, 4096);
         let geometry = Geometry {
             robot_radius: 0.1,
             hazard_radius: 0.15,
@@ -134,7 +144,10 @@ mod tests {
         let q = QuantEval::new(&arrays).expect("valid");
         let view = arrays.view();
         let split = measure_split(&q, &v, &arrays.lyapunov, &view.scaling, &x).expect("split");
-        assert!(split.weights < 1e-5, "{split:?}");
+        // Only layer 1's bias is off its grid `s_in · s_w`, by half a step at most.
+        let out = arrays.lyapunov.0[1].view();
+        let grid = out.input_scale * out.weight_scale.channel(0).expect("scale");
+        assert!(split.weights > 0.0 && split.weights <= 0.5 * grid + 1e-6, "{split:?}, {grid}");
         assert!(split.inputs > 1e-3, "uniform inputs round: {split:?}");
         assert!(split.activations > 1e-4, "hidden activations round: {split:?}");
         let rounded = round_inputs(&x, &view.scaling).expect("round");
