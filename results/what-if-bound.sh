@@ -7,6 +7,7 @@
 # that only the circles shrink.
 #
 #   bash results/what-if-bound.sh | tee results/what-if-bound.txt
+#   ROBOTS=point bash results/what-if-bound.sh          one robot
 #
 # Writes results/what-if-bound.csv; results/point-shipped.md reads it.
 set -euo pipefail
@@ -18,30 +19,35 @@ bin="$CARGO_TARGET_DIR/release"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 out=results/what-if-bound.csv
+csv="$tmp/what-if-bound.csv"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "robot,b,bound_misses,v_rise_bounds,tolerance,level,safety_violation,reach_rate,timeouts,circle_alarms,v_rise_alarms" > "$out"
-# One row per level: the summary row's safety, reach, timeouts, circle and V-rise alarms.
-run() { # robot b misses v_rise_bounds model
+echo "robot,b,check_violations,bound_misses,v_rise_bounds,tolerance,level,safety_violation,reach_rate,timeouts,faults,circle_alarms,v_rise_alarms,alarmed_episodes" > "$csv"
+# One row per level: the summary row's safety, reach, timeouts, faults, circle and V-rise
+# alarms, alarmed episodes.
+run() { # robot b violations misses v_rise_bounds model
   local tolerance
-  tolerance=$(awk -v k="$4" -v b="$2" 'BEGIN { printf "%.4f", k * b }')
+  tolerance=$(awk -v k="$5" -v b="$2" 'BEGIN { printf "%.4f", k * b }')
   for level in 1 2 3; do
     row=$("$bin/sim-harness" eval --robot "$1" --level "$level" --episodes 100 --seed 0 \
-      --model "$5" --v-rise-bounds "$4" | tail -1)
-    echo "b $2 (misses $3), tolerance $tolerance: $row"
-    awk -F'|' -v p="$1,$2,$3,$4,$tolerance,$level" '{
-      gsub(/ /, ""); print p "," $6 "," $7 "," $9 "," $17 "," $16 }' <<< "$row" >> "$out"
+      --model "$6" --v-rise-bounds "$5" | tail -1)
+    echo "b $2 (check violations $3, bound misses $4), tolerance $tolerance: $row"
+    awk -F'|' -v p="$1,$2,$3,$4,$5,$tolerance,$level" '{
+      gsub(/ /, ""); print p "," $6 "," $7 "," $9 "," $13 "," $17 "," $16 "," $19 }' <<< "$row" >> "$csv"
   done
 }
-for robot in point car; do
+for robot in ${ROBOTS:-point car}; do
   shipped=$(grep -o 'Stored V error bound b = [0-9.]*' "results/certify-$robot.md" | awk '{print $NF}')
-  run "$robot" "$shipped" 0 2 "models/$robot.mfnl"
+  run "$robot" "$shipped" 0 0 2 "models/$robot.mfnl"
   for b in 0.05 0.025 0.0125 0.005; do
     # The box each shipped bundle was certified on (results/certify-<robot>.md).
     margin=(); [[ $robot == point ]] && margin=(--box-margin 0)
-    line=$("$bin/certify" --robot "$robot" --model "models/trained/$robot" "${margin[@]}" \
+    line=$("$bin/certify" --robot "$robot" --model "models/trained/$robot" ${margin[@]+"${margin[@]}"} \
       --what-if-bound "$b" --out "$tmp/m.mfnl" --report "$tmp/r")
+    violations=$(grep -o 'check violations [0-9]*' <<< "$line" | awk '{print $NF}')
     misses=$(grep -o 'bound misses [0-9]*' <<< "$line" | awk '{print $NF}')
-    run "$robot" "$b" "$misses" 2 "$tmp/m.mfnl"
-    run "$robot" "$b" "$misses" "$(awk -v s="$shipped" -v b="$b" 'BEGIN { printf "%.4f", 2 * s / b }')" "$tmp/m.mfnl"
+    held=$(awk -v s="$shipped" -v b="$b" 'BEGIN { printf "%.4f", 2 * s / b }')
+    run "$robot" "$b" "$violations" "$misses" 2 "$tmp/m.mfnl"
+    run "$robot" "$b" "$violations" "$misses" "$held" "$tmp/m.mfnl"
   done
 done
+mv "$csv" "$out"

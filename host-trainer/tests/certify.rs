@@ -2,7 +2,7 @@
 
 use host_trainer::export::report::{summary_markdown, table_csv};
 use host_trainer::export::robot::{RobotSpec, sweeping_exact};
-use host_trainer::export::{ExportConfig, export_bundle};
+use host_trainer::export::{Certified, ExportConfig, export_bundle};
 use host_trainer::nn::{Activation, Mlp};
 use host_trainer::quantize::state_box::StateBox;
 use host_trainer::radius::TableConfig;
@@ -21,14 +21,20 @@ fn small() -> ExportConfig {
     }
 }
 
-#[test]
-fn sweeping_export_round_trips_through_the_bundle() {
+/// The exact sweeping model exported over its goal box.
+fn export_sweeping(config: &ExportConfig) -> Certified {
     let spec = RobotSpec::new(RobotKind::Sweeping);
     let (v, pi) = sweeping_exact();
     let g = spec.goal_half_width;
     let bx = StateBox::new(vec![-g, -g], vec![g, g]).expect("box");
     let calib = bx.sample_matrix(&mut ChaCha8Rng::seed_from_u64(1), 1000);
-    let c = export_bundle(&v, &pi, &[0.0; 2], &calib, bx, spec.geometry, &small()).expect("export");
+    export_bundle(&v, &pi, &[0.0; 2], &calib, bx, spec.geometry, config).expect("export")
+}
+
+#[test]
+fn sweeping_export_round_trips_through_the_bundle() {
+    let spec = RobotSpec::new(RobotKind::Sweeping);
+    let c = export_sweeping(&small());
     assert_eq!(c.checks.iter().map(|k| k.violations + k.bound_misses).sum::<usize>(), 0);
     assert!(c.arrays.v_error_bound > 0.0 && c.arrays.v_error_bound < 0.01);
     let names = spec.observation_names();
@@ -73,13 +79,7 @@ fn point_shaped_random_net_has_no_violation() {
 /// calls it uncertified, and the independent check finds it exceeded.
 #[test]
 fn a_what_if_bound_below_the_error_is_stored_and_refuted() {
-    let spec = RobotSpec::new(RobotKind::Sweeping);
-    let (v, pi) = sweeping_exact();
-    let g = spec.goal_half_width;
-    let bx = StateBox::new(vec![-g, -g], vec![g, g]).expect("box");
-    let calib = bx.sample_matrix(&mut ChaCha8Rng::seed_from_u64(1), 1000);
-    let config = ExportConfig { what_if_bound: Some(1e-5), ..small() };
-    let c = export_bundle(&v, &pi, &[0.0; 2], &calib, bx, spec.geometry, &config).expect("export");
+    let c = export_sweeping(&ExportConfig { what_if_bound: Some(1e-5), ..small() });
     assert_eq!(c.arrays.v_error_bound, 1e-5);
     assert!(c.box_error.v_max > 1e-5, "the sweeping V_q errs by more: {}", c.box_error.v_max);
     assert!(c.checks.iter().map(|k| k.bound_misses).sum::<usize>() > 0, "{}", table_csv(&c));

@@ -101,12 +101,13 @@ fn round_inputs(x: &Matrix, scaling: &ObservationScaling<'_>) -> Result<Matrix, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::export::robot::RobotSpec;
     use crate::nn::{Activation, Mlp};
     use crate::quantize::state_box::StateBox;
     use crate::quantize::{QuantizeConfig, quantize_model};
-    use monitor_core::Geometry;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+    use sim_harness::robot::RobotKind;
 
     /// A net whose weights sit on their int8 grids dequantizes to itself, on
     /// an asymmetric box (distinct input steps) with distinct rows and
@@ -132,13 +133,7 @@ mod tests {
         net.layers[1].bias[0] = 0.3;
         let v = VFunction::network(net);
         let x = bx.sample_matrix(&mut rng, 4096);
-        let geometry = Geometry {
-            robot_radius: 0.1,
-            hazard_radius: 0.15,
-            safety_margin: 0.0,
-            goal_tolerance: 0.1,
-            workspace_bound: 4.0,
-        };
+        let geometry = RobotSpec::new(RobotKind::Sweeping).geometry;
         let arrays = quantize_model(&v, &v.net, &bx, &x, geometry, QuantizeConfig::default())
             .expect("quantizes");
         let q = QuantEval::new(&arrays).expect("valid");
