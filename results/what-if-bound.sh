@@ -6,10 +6,10 @@
 # Lyapunov tolerance 2b, and with the tolerance held at the shipped model's 2b, so
 # that only the circles shrink.
 #
-#   bash results/what-if-bound.sh | tee results/what-if-bound.txt
-#   ROBOTS=point bash results/what-if-bound.sh          one robot
+#   bash results/what-if-bound.sh | tee results/what-if-bound-<robot>.txt
+#   ROBOTS=car LEVELS=1 bash results/what-if-bound.sh   one robot, one level
 #
-# Writes results/what-if-bound.csv; results/point-shipped.md reads it.
+# Writes results/what-if-bound-<robot>.csv; results/point-shipped.md reads them.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
@@ -18,16 +18,13 @@ cargo build --release -q -p sim-harness -p host-trainer
 bin="$CARGO_TARGET_DIR/release"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
-out=results/what-if-bound.csv
-csv="$tmp/what-if-bound.csv"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "robot,b,check_violations,bound_misses,v_rise_bounds,tolerance,level,safety_violation,reach_rate,timeouts,faults,circle_alarms,v_rise_alarms,alarmed_episodes" > "$csv"
 # One row per level: the summary row's safety, reach, timeouts, faults, circle and V-rise
 # alarms, alarmed episodes.
 run() { # robot b violations misses v_rise_bounds model
   local tolerance
   tolerance=$(awk -v k="$5" -v b="$2" 'BEGIN { printf "%.4f", k * b }')
-  for level in 1 2 3; do
+  for level in ${LEVELS:-1 2 3}; do
     row=$("$bin/sim-harness" eval --robot "$1" --level "$level" --episodes 100 --seed 0 \
       --model "$6" --v-rise-bounds "$5" | tail -1)
     echo "b $2 (check violations $3, bound misses $4), tolerance $tolerance: $row"
@@ -36,6 +33,8 @@ run() { # robot b violations misses v_rise_bounds model
   done
 }
 for robot in ${ROBOTS:-point car}; do
+  csv="$tmp/what-if-bound-$robot.csv"
+  echo "robot,b,check_violations,bound_misses,v_rise_bounds,tolerance,level,safety_violation,reach_rate,timeouts,faults,circle_alarms,v_rise_alarms,alarmed_episodes" > "$csv"
   shipped=$(grep -o 'Stored V error bound b = [0-9.]*' "results/certify-$robot.md" | awk '{print $NF}')
   run "$robot" "$shipped" 0 0 2 "models/$robot.mfnl"
   for b in 0.05 0.025 0.0125 0.005; do
@@ -49,5 +48,5 @@ for robot in ${ROBOTS:-point car}; do
     run "$robot" "$b" "$violations" "$misses" 2 "$tmp/m.mfnl"
     run "$robot" "$b" "$violations" "$misses" "$held" "$tmp/m.mfnl"
   done
+  mv "$csv" "results/what-if-bound-$robot.csv"
 done
-mv "$csv" "$out"
