@@ -63,7 +63,8 @@ T3_ROWS = [("sweeping", "sweeping", "colearn seed", "plain TD3 seed"),
            ("car, 600 k steps (seed 1: a checkpoint of its 2 M run)", "car", "colearn 600k seed", "plain TD3 600k seed"),
            ("car, 600 k steps, seed 0 only, V on the newest 50 k", "car", "colearn recent 600k seed", "plain TD3 600k seed 0"),
            ("car, 1 M steps (seed 0: 600 k resumed; seed 1: a checkpoint of its 2 M run)", "car", "colearn 1M seed", "plain TD3 1M seed"),
-           ("car, 1.5 M steps, seed 1 only (a checkpoint of its 2 M run)", "car", "colearn 1.5M seed", "plain TD3 1.5M seed")]
+           ("car, 1.5 M steps, seed 1 only (a checkpoint of its 2 M run)", "car", "colearn 1.5M seed", "plain TD3 1.5M seed"),
+           ("car, 2 M steps, seed 1 only", "car", "colearn 2M seed", "plain TD3 2M seed")]
 
 
 def table3():
