@@ -7,6 +7,8 @@
 //! calibration states. It is a measured bound with a margin, not a proof:
 //! monitor-core's analytic rounding bound (`reference::error_bound`, reported
 //! beside it) covers activation rounding only, not weight rounding.
+//! [`ExportConfig::what_if_bound`] replaces it for experiments; the report
+//! then calls the bundle uncertified.
 
 pub mod error;
 pub mod report;

@@ -93,10 +93,8 @@ fn main() -> Result<()> {
         bail!("--bound-factor {}: must be finite and positive", args.bound_factor);
     }
     config.bound_factor = args.bound_factor;
-    if let Some(b) = args.what_if_bound {
-        if !(b.is_finite() && b >= 0.0) {
-            bail!("--what-if-bound {b}: must be finite and non-negative");
-        }
+    // export_bundle rejects a bound that is not finite and non-negative.
+    if args.what_if_bound.is_some() {
         refuse_shipped_paths(&args)?;
     }
     config.what_if_bound = args.what_if_bound;
